@@ -219,17 +219,37 @@ def taylor_run(deck, **kw):
                 wall=time.time() - t0)
 
 
+# Resolutions of the foot-diameter convergence study: particles across the diameter (R0/l0 an
+# integer, so the lattice fills the rod's circle the same way at each).
+TAYLOR_ACROSS = (10, 12, 14, 16)
+
+
 def check_taylor():
-    r = taylor_run("taylor-bar-steel-3d.lammps")
-    print(f"  Taylor bar (42CrMo4, JC, 287 m/s, rigid frictionless wall, {r['n']} particles, q1 {r['q1']:g}, "
-          f"hg {r['hg']:g}, {r['wall']:.0f} s): L/L0 = {r['L']:.3f} (Abaqus {TAYLOR_STEEL_LF_L0:.3f}), "
-          f"D/D0 = {r['D']:.3f} (Abaqus {TAYLOR_STEEL_DF_D0:.3f})")
-    ok = report("Taylor bar (steel): |dETOTAL|/E0 at 80 us", r["de"], 0.01)
-    ok &= report("Taylor bar (steel): final length, rel. error against Abaqus", abs(r["L"] / TAYLOR_STEEL_LF_L0 - 1), 0.03)
-    ok &= report("Taylor bar (steel): face diameter, rel. error against Abaqus", abs(r["D"] / TAYLOR_STEEL_DF_D0 - 1), 0.03)
-    r = taylor_run("taylor-bar-steel-3d.lammps", l0=0.4e-3)
-    print(f"  same at 16 particles across ({r['n']} particles, {r['wall']:.0f} s): L/L0 = {r['L']:.3f} "
-          f"({r['L'] / TAYLOR_STEEL_LF_L0 - 1:+.1%}), D/D0 = {r['D']:.3f} ({r['D'] / TAYLOR_STEEL_DF_D0 - 1:+.1%})")
+    # The foot is under-resolved at any particle count this machine runs in minutes; the check is
+    # the converged value: fit D/D0 = D_inf + a / N over the resolutions (first order in l0,
+    # SPH's order at a free surface) and compare D_inf, and the length at the finest, with Abaqus.
+    runs = []
+    for n in TAYLOR_ACROSS:
+        r = taylor_run("taylor-bar-steel-3d.lammps", l0=6.4e-3 / n)
+        runs.append(r)
+        print(f"  Taylor bar (42CrMo4, JC, 287 m/s, rigid frictionless wall, pure TL, q1 {r['q1']:g}, hg {r['hg']:g}) "
+              f"{n} across ({r['n']} particles, {r['wall']:.0f} s): L/L0 = {r['L']:.4f} "
+              f"({r['L'] / TAYLOR_STEEL_LF_L0 - 1:+.1%}), D/D0 = {r['D']:.4f} ({r['D'] / TAYLOR_STEEL_DF_D0 - 1:+.1%}), "
+              f"|dETOTAL|/E0 {r['de']:.1e}")
+    inv = np.array([1.0 / n for n in TAYLOR_ACROSS])
+    d = np.array([r["D"] for r in runs])
+    slope, d_inf = np.polyfit(inv, d, 1)
+    resid = np.max(np.abs(d - (d_inf + slope * inv)))
+    print(f"  foot diameter fit D/D0 = {d_inf:.4f} {slope:+.3f} / N (largest residual {resid:.4f}); "
+          f"Abaqus {TAYLOR_STEEL_DF_D0:.4f}")
+    ok = report("Taylor bar (steel): |dETOTAL|/E0 at 80 us, finest", runs[-1]["de"], 0.01)
+    ok &= report("Taylor bar (steel): final length, finest, rel. error against Abaqus",
+                 abs(runs[-1]["L"] / TAYLOR_STEEL_LF_L0 - 1), 0.03)
+    ok &= report("Taylor bar (steel): face diameter, converged (N -> inf), rel. error against Abaqus",
+                 abs(d_inf / TAYLOR_STEEL_DF_D0 - 1), 0.03)
+    # the fit is only a convergence statement if the diameter does converge: it must grow with N
+    ok &= report("Taylor bar (steel): minus smallest rise of D/D0 with N",
+                 -float(np.min(np.diff(d))), 0.0)
     r = taylor_run("taylor-bar-3d.lammps")
     print(f"  informational, against an experiment: OFHC Cu (JC 1983) 190 m/s on a held Cu anvil, "
           f"{r['n']} particles: L/L0 = {r['L']:.3f} (test {TAYLOR_LF_L0:.3f}, {r['L'] / TAYLOR_LF_L0 - 1:+.1%}), "

@@ -258,14 +258,58 @@ def test_grueneisen_work_is_booked_apart_from_allse():
     assert abs(sums[8]) < 0.5 * sums[1]  # a fraction of the heat (ALLPD)
 
 
-def test_taylor_bar_steel_final_length_against_abaqus():
-    # 42CrMo4 rod, 32.4 mm x 6.4 mm, 287 m/s on a rigid frictionless wall, 80 us: final length
-    # 26.55 mm (Abaqus/Explicit, 3D; Pantale, DynELA v3 documentation, impact sample cases)
-    lmp = ts.load_deck("taylor-bar-steel-3d.lammps")
-    L0, e0 = ts.var(lmp, "L"), ts.var(lmp, "etot")
-    lmp.command("run 100000 pre no post no")
-    assert ts.var(lmp, "t") >= 80e-6
-    assert abs(ts.var(lmp, "L") / L0 / (26.55 / 32.4) - 1.0) < 0.03
-    assert abs(ts.var(lmp, "etot") / e0 - 1.0) < 0.01
-    # the rod has stopped and left the wall: it does not shorten further
-    assert ts.var(lmp, "vz") > 0.0
+def test_taylor_bar_steel_against_abaqus():
+    """42CrMo4 rod, 32.4 mm x 6.4 mm, 287 m/s on a rigid frictionless wall, 80 us: final length
+    26.55 mm, impact-face diameter 11.22 mm (Abaqus/Explicit, 3D; Pantale, DynELA v3
+    documentation, impact sample cases). The length is met at every resolution; the foot is
+    under-resolved (first order in l0), so its check is the converged value of D/D0 = D_inf + a/N
+    fitted over 10, 12 and 14 particles across (bench/verify_engine.py adds 16)."""
+    inv, dd = [], []
+    for n in (10, 12, 14):
+        lmp = ts.load_deck("taylor-bar-steel-3d.lammps", l0=6.4e-3 / n)
+        L0, D0, e0 = ts.var(lmp, "L"), ts.var(lmp, "D"), ts.var(lmp, "etot")
+        lmp.command("run 100000 pre no post no")
+        assert ts.var(lmp, "t") >= 80e-6
+        assert abs(ts.var(lmp, "L") / L0 / (26.55 / 32.4) - 1.0) < 0.03
+        assert abs(ts.var(lmp, "etot") / e0 - 1.0) < 0.01
+        # the rod has stopped and left the wall: it does not shorten further
+        assert ts.var(lmp, "vz") > 0.0
+        inv.append(1.0 / n)
+        dd.append(ts.var(lmp, "D") / D0)
+    assert dd[0] < dd[1] < dd[2]  # converging from below, as a smoothed foot does
+    slope, d_inf = np.polyfit(inv, dd, 1)
+    assert slope < 0.0
+    assert abs(d_inf / (11.22 / 6.4) - 1.0) < 0.03
+
+
+def test_supportgrowth_follows_the_stretch_up_to_its_cap():
+    """With supportgrowth the kernel support grows with the largest principal stretch at each
+    reference update, up to the cap; in homogeneous deformation the corrected gradient does not
+    see the support, so the stress, plastic strain and temperature history stay those of pure TL."""
+    runs = {}
+    for ru, sg in ((0.0, 1.0), (0.1, 1.3)):
+        lmp = ts.load_deck("jc-compression-3d.lammps", refupd=ru, sg=sg)
+        r0 = np.array(lmp.numpy.extract_atom("radius"))[: lmp.extract_global("nlocal")].copy()
+        runs[sg] = ts.run_chunks(lmp, 2000, 100, ["q", "ep", "T"])
+        r1 = np.array(lmp.numpy.extract_atom("radius"))[: lmp.extract_global("nlocal")]
+        runs[sg]["grow"] = (r1.min() / r0.max(), r1.max() / r0.max())
+    assert runs[1.0]["grow"] == (1.0, 1.0)
+    # lateral stretch exp(0.5) = 1.65 at strain 1 exceeds the cap: every support ends at 1.3 r0
+    assert runs[1.3]["grow"] == pytest.approx((1.3, 1.3), rel=1e-12)
+    for k in ("q", "ep", "T"):
+        a, b = np.array(runs[1.0][k][1:]), np.array(runs[1.3][k][1:])
+        assert np.max(np.abs(a - b) / np.abs(a)) < 1e-9
+
+
+def test_supportgrowth_below_one_is_refused():
+    lmp = ts.new_lammps()
+    so, _ = ts.build_plugin()
+    with pytest.raises(Exception, match="supportgrowth must be >= 1"):
+        lmp.commands_string(f"""
+        plugin load {so}
+        units si
+        atom_style smd
+        region b block 0 1 0 1 0 1
+        create_box 1 b
+        pair_style coldspray/tlsph refupdate 0.3 supportgrowth 0.8
+        """)

@@ -72,7 +72,7 @@ static inline double error_along(const double *T, const double *X, const double 
 
 PairColdsprayTLSPH::PairColdsprayTLSPH(LAMMPS *lmp) :
     Pair(lmp), refupdate_strain(0.0), cfl_visc(1.2), update_pending(0), nmax(0), Fdef(nullptr), Mfor(nullptr),
-    Bmat(nullptr), Fdot(nullptr), valid(nullptr), hgrate(nullptr), dtcfl(BIG), maxrad(0.0), comm_mode(0), fixint(nullptr),
+    Bmat(nullptr), Fdot(nullptr), valid(nullptr), hgrate(nullptr), dtcfl(BIG), maxrad(0.0), maxrad0(0.0), support_growth(1.0), comm_mode(0), fixint(nullptr),
     nupdates(0), partners_ncalls(-1), shape_dirty(true), hg_viscous(1)
 {
   single_enable = 0;
@@ -117,6 +117,10 @@ void PairColdsprayTLSPH::settings(int narg, char **arg)
       if (strcmp(arg[iarg + 1], "viscous") == 0) hg_viscous = 1;
       else if (strcmp(arg[iarg + 1], "elastic") == 0) hg_viscous = 0;
       else error->all(FLERR, "pair_style coldspray/tlsph: hgplastic is viscous or elastic, not {}", arg[iarg + 1]);
+      iarg += 2;
+    } else if (strcmp(arg[iarg], "supportgrowth") == 0 && iarg + 1 < narg) {
+      support_growth = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (support_growth < 1.0) error->all(FLERR, "pair_style coldspray/tlsph: supportgrowth must be >= 1, not {}", support_growth);
       iarg += 2;
     } else if (strcmp(arg[iarg], "cflvisc") == 0 && iarg + 1 < narg) {
       cfl_visc = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
@@ -225,13 +229,14 @@ void PairColdsprayTLSPH::init_style()
   MPI_Allreduce(&rloc, &maxrad, 1, MPI_DOUBLE, MPI_MAX, world);
   if (maxrad <= 0.0)
     error->all(FLERR, "pair_style coldspray/tlsph: set the kernel support with `set ... diameter h`");
+  if (maxrad0 == 0.0) maxrad0 = maxrad;
 }
 
 double PairColdsprayTLSPH::init_one(int i, int j)
 {
   if (!mat[i].set || !mat[j].set)
     error->all(FLERR, "pair coldspray/tlsph: material of type {} or {} not set (pair_coeff I I ...)", i, j);
-  return 2.0 * maxrad;
+  return 2.0 * std::max(maxrad, support_growth * maxrad0);
 }
 
 // Damping constant c_ij [N s/m] of the viscous hourglass control of a pair (before the intact
@@ -419,9 +424,13 @@ void PairColdsprayTLSPH::reference_update(double **)
   double **x = atom->x, **x0 = atom->x0;
   double *vfrac = atom->vfrac;
   const int nall = atom->nlocal + atom->nghost;
+  double *radius = atom->radius;
+  const double rcap = support_growth * maxrad0;
   for (int i = 0; i < nall; i++) {
     const double J = t_det(Fdef[i]);
     if (J > 1.0e-3) vfrac[i] *= J;
+    if (support_growth > 1.0 && J > 1.0e-3)
+      radius[i] = std::min(rcap, radius[i] * std::max(1.0, t_max_stretch(Fdef[i])));
     x0[i][0] = x[i][0];
     x0[i][1] = x[i][1];
     x0[i][2] = x[i][2];
@@ -564,7 +573,7 @@ void PairColdsprayTLSPH::constitutive_update(double **state, bool advance)
     // CFL on the kernel support h = 2 r with the artificial-viscosity term of Monaghan (1992):
     // dt = h / (c (1 + 1.2 q1) + |v|); the fix applies its safety factor (default 0.1).
     // Without the viscosity term the 1100 m/s disc deck went unstable.
-    const double dti = 2.0 * radius[i] / (c * (1.0 + cfl_visc * M.q1) + vmag);
+    const double dti = 2.0 * std::min(radius[i], maxrad0) / (c * (1.0 + cfl_visc * M.q1) + vmag);
     dtcfl = std::min(dtcfl, dti);
   }
 }

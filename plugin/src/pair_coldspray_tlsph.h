@@ -55,6 +55,8 @@ class PairColdsprayTLSPH : public Pair {
   double *valid;              // 1: supported particle with a usable F; 0: detached (ghosts too)
   double *hgrate;             // viscous hourglass damping rate bound [1/s] (ghosts too)
   double dtcfl, maxrad;
+  double maxrad0;             // largest kernel support radius at the first run [m]
+  double support_growth;      // cap on support growth at reference updates, x maxrad0 (1: fixed)
   int comm_mode;              // 0: F, M, damage, valid, hgrate, Fdot, plastic strain; 1: F only
   class FixColdsprayIntegrate *fixint;
   int nupdates;
