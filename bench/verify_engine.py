@@ -2,12 +2,14 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """Measure and print the verification figures of the coldspray LAMMPS plugin engine.
 
-Usage: python bench/verify_engine.py [--quick] [--skip NAME ...]
+Usage: python bench/verify_engine.py [--quick] [--skip NAME ...] [--taylor-across N [--np 2]]
 Builds plugin/ with CMake if needed (plugin/build), then runs the checks of the issue:
 EOS and JC against their formulas, JC adiabatic compression (cold and hot), elastic wave speed,
 elastic impact energy drift (2D disc, 3D sphere), six-particle seed layout energy closure
 (2D/3D, 300/1100 m/s, 50 ns), friction block, 1 vs 2 MPI ranks, and throughput on the 3D
 parity deck. Every line printed is a measured number; nothing is assumed.
+--taylor-across N runs only the steel Taylor bar at N particles across with the bare wheel `lmp`
+on --np MPI ranks (36 across: 185 640 particles, about an hour on 2 ranks here).
 """
 import argparse
 import math
@@ -224,6 +226,42 @@ def taylor_run(deck, **kw):
 TAYLOR_ACROSS = (10, 12, 14, 16)
 
 
+def taylor_direct(across, nranks):
+    """The steel Taylor bar at one resolution with the wheel's bare lmp on nranks MPI ranks:
+    (L/L0, D/D0, |dETOTAL|/E0, particles, wall time [s]) from the deck's thermo columns."""
+    import subprocess
+    import tempfile
+    sys.path.insert(0, os.path.join(HERE, ".."))
+    from workflow.runner import lmp_command, lmp_environment
+    so, _ = ts.build_plugin()
+    env = lmp_environment()
+    env.pop("LAMMPS_PLUGIN_PATH", None)  # this build, not an installed copy
+    deck = os.path.join(ts.EXAMPLES, "taylor-bar-steel-3d.lammps")
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = lmp_command(nranks)
+        cmd[cmd.index("in.lammps")] = deck
+        cmd += ["-log", "log.lammps", "-var", "plugin", so, "-var", "l0", repr(6.4e-3 / across),
+                "-var", "nsteps", "10000000"]
+        t0 = time.time()
+        subprocess.run(cmd, cwd=tmp, env=env, check=True, stdout=subprocess.DEVNULL)
+        wall = time.time() - t0
+        rows, header, natoms = [], None, 0
+        for ln in open(os.path.join(tmp, "log.lammps")):
+            w = ln.split()
+            if w[:1] == ["Step"]:
+                header = w
+            elif header and len(w) == len(header):
+                try:
+                    rows.append([float(v) for v in w])
+                except ValueError:
+                    header = None
+            if "atoms in group rod" in ln:
+                natoms = int(w[0])
+    iL, iD, iE = header.index("v_L"), header.index("v_D"), header.index("v_etot")
+    first, last = rows[0], rows[-1]
+    return (last[iL] / first[iL], last[iD] / first[iD], abs(last[iE] / first[iE] - 1), natoms, wall)
+
+
 def check_taylor():
     # The foot is under-resolved at any particle count this machine runs in minutes; the check is
     # the converged value: fit D/D0 = D_inf + a / N over the resolutions (first order in l0,
@@ -306,7 +344,18 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--skip", nargs="*", default=[])
+    ap.add_argument("--taylor-across", type=int, default=0)
+    ap.add_argument("--np", type=int, default=2)
     a = ap.parse_args()
+    if a.taylor_across:
+        L, D, de, n, wall = taylor_direct(a.taylor_across, a.np)
+        print(f"  Taylor bar (42CrMo4) {a.taylor_across} across, {n} particles, {a.np} ranks, {wall:.0f} s: "
+              f"L/L0 = {L:.4f} ({L / TAYLOR_STEEL_LF_L0 - 1:+.1%}), D/D0 = {D:.4f} ({D / TAYLOR_STEEL_DF_D0 - 1:+.1%})")
+        ok = report("Taylor bar (steel): |dETOTAL|/E0 at 80 us", de, 0.01)
+        ok &= report("Taylor bar (steel): final length, rel. error against Abaqus", abs(L / TAYLOR_STEEL_LF_L0 - 1), 0.03)
+        ok &= report("Taylor bar (steel): face diameter, rel. error against Abaqus", abs(D / TAYLOR_STEEL_DF_D0 - 1), 0.03)
+        print("ALL PASS" if ok else "SOME CHECKS FAILED")
+        return 0 if ok else 1
     checks = [("materials", check_materials), ("compression", check_jc_compression), ("wave", check_wave),
               ("elastic", check_elastic_impacts), ("seed", lambda: check_seed(a.quick)),
               ("friction", check_friction), ("interpenetration", check_interpenetration),
