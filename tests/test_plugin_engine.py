@@ -37,19 +37,18 @@ def test_styles_registered():
     assert lmp.has_style("compute", "coldspray/energy")
 
 
-def test_bad_coefficient_message():
+def assert_refused(lines, match):
+    """The pair style lines after a one-type smd box fail with a message matching `match`."""
     lmp = ts.new_lammps()
     so, _ = ts.build_plugin()
-    with pytest.raises(Exception, match="unknown keyword"):
-        lmp.commands_string(f"""
-        plugin load {so}
-        units si
-        atom_style smd
-        region b block 0 1 0 1 0 1
-        create_box 1 b
-        pair_style coldspray/tlsph
-        pair_coeff 1 1 rho0 4500 E 1e11 nu 0.3 bogus 1
-        """)
+    with pytest.raises(Exception, match=match):
+        lmp.commands_string("\n".join([f"plugin load {so}", "units si", "atom_style smd",
+                                        "region b block 0 1 0 1 0 1", "create_box 1 b"] + lines))
+
+
+def test_bad_coefficient_message():
+    assert_refused(["pair_style coldspray/tlsph", "pair_coeff 1 1 rho0 4500 E 1e11 nu 0.3 bogus 1"],
+                   "unknown keyword")
 
 
 def test_disc_impact_2d_elastic_50ms_energy():
@@ -302,14 +301,4 @@ def test_supportgrowth_follows_the_stretch_up_to_its_cap():
 
 
 def test_supportgrowth_below_one_is_refused():
-    lmp = ts.new_lammps()
-    so, _ = ts.build_plugin()
-    with pytest.raises(Exception, match="supportgrowth must be >= 1"):
-        lmp.commands_string(f"""
-        plugin load {so}
-        units si
-        atom_style smd
-        region b block 0 1 0 1 0 1
-        create_box 1 b
-        pair_style coldspray/tlsph refupdate 0.3 supportgrowth 0.8
-        """)
+    assert_refused(["pair_style coldspray/tlsph refupdate 0.3 supportgrowth 0.8"], "supportgrowth must be >= 1, not 0.8")
