@@ -19,11 +19,13 @@ def median(xs):
     return statistics.median(xs)
 
 
-def run_lmp(folder: Path, np: int = 1, extra: list[str] | None = None) -> tuple[float, float]:
+def run_lmp(folder: Path, np: int = 1, extra: list[str] | None = None,
+            env: dict | None = None) -> tuple[float, float]:
     """Run folder/in.lammps with the bare wheel binary (extra: more command-line words, e.g.
-    -var settings); (wall time [s], peak RSS of the process [MiB], the launcher's own for np > 1)."""
+    -var settings; env: instead of lmp_environment()); (wall time [s], peak RSS of the process
+    [MiB], the launcher's own for np > 1)."""
     start = time.perf_counter()
-    proc = subprocess.Popen(lmp_command(np) + (extra or []), cwd=folder, env=lmp_environment(),
+    proc = subprocess.Popen(lmp_command(np) + (extra or []), cwd=folder, env=env or lmp_environment(),
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     _, status, usage = os.wait4(proc.pid, 0)
     wall = time.perf_counter() - start

@@ -228,38 +228,26 @@ TAYLOR_ACROSS = (10, 12, 14, 16)
 
 def taylor_direct(across, nranks):
     """The steel Taylor bar at one resolution with the wheel's bare lmp on nranks MPI ranks:
-    (L/L0, D/D0, |dETOTAL|/E0, particles, wall time [s]) from the deck's thermo columns."""
-    import subprocess
+    (L/L0, D/D0, |dETOTAL|/E0, particles, wall time [s], peak RSS [MiB]) from its thermo log."""
+    import shutil
     import tempfile
-    sys.path.insert(0, os.path.join(HERE, ".."))
-    from workflow.runner import lmp_command, lmp_environment
+    from pathlib import Path
+
+    from _common import atoms_and_steps, run_lmp
+    from workflow.runner import lmp_environment
+    from workflow.thermo import read_log
     so, _ = ts.build_plugin()
     env = lmp_environment()
     env.pop("LAMMPS_PLUGIN_PATH", None)  # this build, not an installed copy
-    deck = os.path.join(ts.EXAMPLES, "taylor-bar-steel-3d.lammps")
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = lmp_command(nranks)
-        cmd[cmd.index("in.lammps")] = deck
-        cmd += ["-log", "log.lammps", "-var", "plugin", so, "-var", "l0", repr(6.4e-3 / across),
-                "-var", "nsteps", "10000000"]
-        t0 = time.time()
-        subprocess.run(cmd, cwd=tmp, env=env, check=True, stdout=subprocess.DEVNULL)
-        wall = time.time() - t0
-        rows, header, natoms = [], None, 0
-        for ln in open(os.path.join(tmp, "log.lammps")):
-            w = ln.split()
-            if w[:1] == ["Step"]:
-                header = w
-            elif header and len(w) == len(header):
-                try:
-                    rows.append([float(v) for v in w])
-                except ValueError:
-                    header = None
-            if "atoms in group rod" in ln:
-                natoms = int(w[0])
-    iL, iD, iE = header.index("v_L"), header.index("v_D"), header.index("v_etot")
-    first, last = rows[0], rows[-1]
-    return (last[iL] / first[iL], last[iD] / first[iD], abs(last[iE] / first[iE] - 1), natoms, wall)
+        folder = Path(tmp)
+        shutil.copy(os.path.join(ts.EXAMPLES, "taylor-bar-steel-3d.lammps"), folder / "in.lammps")
+        wall, rss = run_lmp(folder, nranks, ["-var", "plugin", so, "-var", "l0", repr(6.4e-3 / across),
+                                             "-var", "nsteps", "10000000"], env=env)
+        t = read_log(folder / "log.lammps")
+        natoms, _ = atoms_and_steps(folder / "log.lammps")
+    L, D, E = t["v_L"], t["v_D"], t["v_etot"]
+    return L[-1] / L[0], D[-1] / D[0], abs(E[-1] / E[0] - 1), natoms, wall, rss
 
 
 def check_taylor():
@@ -348,8 +336,9 @@ def main():
     ap.add_argument("--np", type=int, default=2)
     a = ap.parse_args()
     if a.taylor_across:
-        L, D, de, n, wall = taylor_direct(a.taylor_across, a.np)
-        print(f"  Taylor bar (42CrMo4) {a.taylor_across} across, {n} particles, {a.np} ranks, {wall:.0f} s: "
+        L, D, de, n, wall, rss = taylor_direct(a.taylor_across, a.np)
+        print(f"  Taylor bar (42CrMo4) {a.taylor_across} across, {n} particles, {a.np} ranks, {wall:.0f} s, "
+              f"peak RSS {rss:.0f} MiB (largest process): "
               f"L/L0 = {L:.4f} ({L / TAYLOR_STEEL_LF_L0 - 1:+.1%}), D/D0 = {D:.4f} ({D / TAYLOR_STEEL_DF_D0 - 1:+.1%})")
         ok = report("Taylor bar (steel): |dETOTAL|/E0 at 80 us", de, 0.01)
         ok &= report("Taylor bar (steel): final length, rel. error against Abaqus", abs(L / TAYLOR_STEEL_LF_L0 - 1), 0.03)

@@ -428,9 +428,10 @@ void PairColdsprayTLSPH::reference_update(double **)
   const double rcap = support_growth * maxrad0;
   for (int i = 0; i < nall; i++) {
     const double J = t_det(Fdef[i]);
-    if (J > 1.0e-3) vfrac[i] *= J;
-    if (support_growth > 1.0 && J > 1.0e-3)
-      radius[i] = std::min(rcap, radius[i] * std::max(1.0, t_max_stretch(Fdef[i])));
+    if (J > 1.0e-3) {
+      vfrac[i] *= J;
+      if (support_growth > 1.0) radius[i] = std::min(rcap, radius[i] * std::max(1.0, t_max_stretch(Fdef[i])));
+    }
     x0[i][0] = x[i][0];
     x0[i][1] = x[i][1];
     x0[i][2] = x[i][2];
