@@ -330,10 +330,11 @@ def check_throughput():
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--skip", nargs="*", default=[])
-    ap.add_argument("--taylor-across", type=int, default=0)
-    ap.add_argument("--np", type=int, default=2)
+    ap.add_argument("--quick", action="store_true", help="skip the parity and Taylor bar checks")
+    ap.add_argument("--skip", nargs="*", default=[], metavar="NAME", help="checks to skip (e.g. mpi throughput)")
+    ap.add_argument("--taylor-across", type=int, default=0, metavar="N",
+                    help="only the steel Taylor bar at N particles across (36: 185 640 particles, ~50 min on 2 ranks)")
+    ap.add_argument("--np", type=int, default=2, help="MPI ranks for --taylor-across (default 2)")
     a = ap.parse_args()
     if a.taylor_across:
         L, D, de, n, wall, rss = taylor_direct(a.taylor_across, a.np)
