@@ -162,6 +162,8 @@ def summary(c: Coating, cells: int = 100) -> dict:
         "first_impacts_on_substrate": int(np.sum(c.p["first_target"] == -1)),
         "kicked": int(a["kicked"]), "substrate_erosions": int(a["substrate_erosions"]),
         "rebounds_decided": int(a.get("rebounds_decided", 0)),
+        "contacts": int(a.get("contacts", 0)), "late_contacts": int(a.get("late_contacts", 0)),
+        "neighbour_builds": int(a.get("neighbour_builds", 0)),
         "wall_time_s": float(a["wall_time"]), "steps": int(a["steps"]),
         "outcomes": {"source": a["outcomes_source"], "resolution": a["outcomes_resolution"]},
     }

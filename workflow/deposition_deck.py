@@ -139,8 +139,9 @@ def max_splat_radius(study: DepositionStudy, table) -> float:
 
 
 def neighbour_skin(study: DepositionStudy) -> float:
-    """m, the neighbour skin of the DEM: half the largest particle diameter."""
-    return 0.5 * max(p.size.maximum for p in study.powders)
+    """m, the neighbour skin of the DEM: the largest particle diameter (the lists are rebuilt
+    on a schedule, after half a skin of flight: workflow/deposition_runner.BUILD_TRAVEL)."""
+    return max(p.size.maximum for p in study.powders)
 
 
 def setup_commands(study: DepositionStudy, table) -> list[str]:
@@ -169,9 +170,9 @@ def setup_commands(study: DepositionStudy, table) -> list[str]:
         lines.append(f"pair_coeff {k} {k} hertz/material {youngs(m):.6g} {DEM_RESTITUTION} "
                      f"{m.poisson_ratio:.4g} tangential mindlin NULL 1.0 0.3 damping tsuji")
     lines += [
-        # a wide skin (half the largest diameter): the lists are rebuilt every few checks,
-        # not at nearly every one (a build over the splats is most of a check's cost; it
-        # hardly grows with the skin, the pairs kept being those within the radii + skin)
+        # a wide skin (the largest diameter): a build over the splats is dear, and the lists
+        # are rebuilt on a schedule (the runner's neigh_modify every N check no), not when a
+        # new splat is moved to its cap sphere
         f"neighbor {neighbour_skin(study):.6g} bin",
         "neigh_modify delay 0 every 1 check yes",
         "group coating empty",

@@ -26,9 +26,11 @@ from pathlib import Path
 import numpy as np
 
 from .deposition_deck import (MAX_IMPACTS, SLOW_REBOUND, STEPS_PER_CHECK, Feed, hertz_contact_time,
-                              neighbour_skin, reduced_modulus, sample_feed, setup_commands, splat_cap)
+                              max_splat_radius, neighbour_skin, reduced_modulus, sample_feed,
+                              setup_commands, splat_cap)
 from .outcome_table import largest_flattening
 from .runner import open_lammps
+from .splat_grid import SplatGrid
 
 # fates of a fed particle
 PENDING, FLYING, COATING, REBOUNDED, ERODED = 0, 1, 2, 3, 4
@@ -46,9 +48,18 @@ NEXT_BATCH_WHEN = 0.05
 # in the neighbour builds, and the time per contact check grew with the coating
 BURY_REACH, BURY_DEPTH = 2.0, 2.0
 PREALLOCATE = 40_000  # atoms LAMMPS' arrays hold before the first insertion (see _Driver.run)
-# A new splat enters LAMMPS' neighbour lists at the next rebuild, which comes at the latest when
-# the flying particles (all at the nominal speed) have moved half the skin since the last one;
-# overlaps with the splats made since are looked for in Python meanwhile (_Driver.recent_checks)
+# LAMMPS rebuilds its neighbour lists on a schedule, every time the flying particles (all at
+# the nominal speed) have flown BUILD_TRAVEL skins, not on its displacement check: a new splat
+# is moved from the particle's centre to its cap sphere's, which tripped that check at nearly
+# every bonding (builds at 45 % of the checks, 38 % of the run's time at 20 000 particles).
+# Splats never move once in the lists and free-free pairs are excluded, so a free particle may
+# move a whole skin (not LAMMPS' half) before it can miss a contact; the rest of the skin is
+# the margin for the runner's own moves of flying particles (put back to touching): a particle
+# moved further since the last build forces one (_Driver._fly). A new splat enters the lists
+# at the next build; overlaps with the splats made since are looked for in Python meanwhile
+# (_Driver.recent_checks)
+BUILD_TRAVEL = 0.5
+LATE_CONTACT = 1.5  # checks' flight, see DepositionRun.late_contacts
 SUBSTRATE = -1  # target index of the substrate (else the powder index of the splat hit)
 
 
@@ -72,10 +83,15 @@ class DepositionRun:
     steps: int = 0
     sim_time: float = 0.0  # s, DEM time (compressed: batches follow one another)
     substrate_erosions: int = 0
+    contacts: int = 0  # contacts decided (impacts, and touches of particles already moving away)
+    # contacts found deeper than LATE_CONTACT checks' flight: a contact LAMMPS' neighbour lists
+    # missed for a while shows up so; a few arise from new splats growing over a particle
+    late_contacts: int = 0
     kicked: int = 0  # particles sent up by a DEM contact force before any impact (should be 0)
     retired: int = 0  # buried splats taken out of LAMMPS (kept in these records)
     decided: int = 0  # rebounds too slow to bond or erode anywhere, decided at once (not flown on)
     checks: int = 0  # contact checks (Python stops of the run)
+    neighbour_builds: int = 0  # LAMMPS neighbour-list builds (scheduled, set-ups and forced)
     lammps_log: str = "log.lammps"
 
 
@@ -170,11 +186,20 @@ class _Driver:
                                    for k, dk in zip(feed.material, feed.diameter)])
         self.decided = 0  # rebounds decided at once, see v_decided
         self.in_lammps = np.zeros(n, dtype=bool)  # coating splats still in LAMMPS
+        # the same splats in cells, for the partner of a contact (reach: a free particle of the
+        # largest diameter touching the largest splat sphere)
+        self.grid = SplatGrid(study.substrate.length, study.substrate.width,
+                              0.5 * float(feed.diameter.max()) + max_splat_radius(study, table))
         self.retired = 0
         self.n_checks = 0
         self.n_gone = 0  # atoms in group gone, not yet deleted
         self.recent_new, self._recent_log, self.recent = [], [], []  # splats of the last checks
         self.recent_checks = 1
+        self.move_margin = math.inf  # m, see _fly (set with the time step)
+        self.build_every = 1  # steps between scheduled neighbour builds (set with the time step)
+        self.since_build = 0  # steps since LAMMPS' last neighbour build
+        self.moved = np.zeros(n)  # m, how far the runner moved each particle since the last build
+        self.builds = 0  # neighbour builds: scheduled, set-ups and forced
         self.hit_check = np.zeros(n, dtype=np.int64)  # check count at each particle's last rebound
         self.travel = 0.0  # m, flown per check (set with the time step)
         self.reach = max(study.substrate.length, study.substrate.width)  # m, see _leave
@@ -228,6 +253,7 @@ class _Driver:
         r.retired = self.retired
         r.decided = self.decided
         r.checks = self.n_checks
+        r.neighbour_builds = self.builds
         return r
 
     # -- insertion -----------------------------------------------------------------------
@@ -288,7 +314,11 @@ class _Driver:
                 raise RuntimeError(f"{len(stuck)} particles still flying after {MAX_CHECKS} contact "
                                    f"checks (ids {(stuck[:5] + 1).tolist()}...)")
             pre |= self._set_timestep(flying)
+            # a particle the runner moved further than the margin since the last build could
+            # meet a splat not in its neighbour list: build at once (a set-up)
+            pre |= bool(np.any(self.moved[flying] > self.move_margin))
             self.lmp.command(f"run {STEPS_PER_CHECK} pre {'yes' if pre else 'no'} post no")
+            self._count_builds(pre)
             pre = self._decide(flying)
             flying = flying[r.fate[flying] == FLYING]
 
@@ -305,9 +335,31 @@ class _Driver:
                  hertz_contact_time(m_min, r_min, self.e_star, 2.0 * v) / 20.0)
         self.dt = dt
         self.travel = v * dt * STEPS_PER_CHECK  # m, flown in LAMMPS per check
-        self.recent_checks = int(math.ceil(0.5 * neighbour_skin(self.s) / self.travel)) + 2
+        skin = neighbour_skin(self.s)
+        self.build_every = max(1, int(BUILD_TRAVEL * skin / (v * dt)))
+        self.move_margin = skin - self.build_every * v * dt  # m
+        self.recent_checks = int(math.ceil(self.build_every / STEPS_PER_CHECK)) + 2
         self.lmp.command(f"timestep {dt:.6g}")
+        self.lmp.command(f"neigh_modify delay 0 every {self.build_every} check no")
         return True
+
+    def _count_builds(self, setup: bool) -> None:
+        """Follow LAMMPS' neighbour builds of the last run (a set-up builds; then every
+        build_every steps): the runner's moves before a build are in that build."""
+        if setup:
+            self.since_build = 0
+            self.builds += 1
+            self.moved[:] = 0.0
+        self.since_build += STEPS_PER_CHECK
+        if self.since_build >= self.build_every:
+            self.builds += self.since_build // self.build_every
+            self.since_build %= self.build_every
+            self.moved[:] = 0.0
+
+    def _push(self, loc, ids_of, dx) -> None:
+        """Book the runner's move dx [m] (rows) of local atoms loc towards the next build."""
+        if len(loc):
+            self.moved[ids_of[loc] - 1] += np.linalg.norm(dx, axis=1)
 
     def _decide(self, flying) -> bool:
         """Impacts since the last check, decided by the outcome table. True if LAMMPS' set-up
@@ -349,9 +401,9 @@ class _Driver:
         touched = [i for i in touched if i not in seen]
         if touched:
             ids = m["id"]
-            splats = np.flatnonzero(self.in_lammps[ids - 1])  # local indices of the splats in LAMMPS
             L, W = self.s.substrate.length, self.s.substrate.width
             for i in touched:
+                splats = m["loc"][self.grid.near(x[i]) + 1]  # local indices of the splats near i
                 dvec = x[i] - x[splats]
                 dvec[:, 0] -= L * np.round(dvec[:, 0] / L)
                 dvec[:, 1] -= W * np.round(dvec[:, 1] / W)
@@ -385,13 +437,17 @@ class _Driver:
         r, f = self.run_, self.f
         x, v = m["x"], m["v"]
         pid = m["id"][loc] - 1
+        r.contacts += len(loc)
+        r.late_contacts += int(np.sum(overlap > LATE_CONTACT * self.travel))
         # the velocity at the last check, before the contact force of these few steps acted
         v_in = self.v_prev[pid]
         v_n = -np.einsum("ij,ij->i", v_in, normal)  # approach speed along the normal
         keep = v_n > 0.0  # a particle already moving away is not a new impact
         # ... but it is put back to touching, so no contact force builds up
         away = loc[~keep]
-        x[away] += (np.maximum(overlap[~keep], 0.0) * 1.0001)[:, None] * normal[~keep]
+        dx = (np.maximum(overlap[~keep], 0.0) * 1.0001)[:, None] * normal[~keep]
+        x[away] += dx
+        self._push(away, m["id"], dx)
         loc, tgt, normal, overlap, base, pid, v_n, v_in = (
             a[keep] for a in (loc, tgt, normal, overlap, base, pid, v_n, v_in))
         if not len(loc):
@@ -402,14 +458,16 @@ class _Driver:
         r.first_target[pid[first]] = tmat[first]
         r.impacts[pid] += 1
         d = f.diameter[pid]
-        p_bond, erode, e, xi = (np.empty(len(pid)) for _ in range(4))
-        erode = erode.astype(bool)
-        for k in range(len(pid)):
-            pr = self.pairs[(int(f.material[pid[k]]), int(tmat[k]))]
-            p_bond[k] = pr.bond_probability(v_n[k], d[k])
-            erode[k] = bool(pr.erodes(v_n[k], d[k]))
-            e[k] = pr.restitution_at(v_n[k])
-            xi[k] = pr.flattening
+        p_bond, e, xi = (np.empty(len(pid)) for _ in range(3))
+        erode = np.zeros(len(pid), dtype=bool)
+        mat = f.material[pid]
+        for key in set(zip(mat.tolist(), tmat.tolist())):  # the table per (powder, target) pair
+            sel = (mat == key[0]) & (tmat == key[1])
+            pr = self.pairs[key]
+            p_bond[sel] = pr.bond_probability(v_n[sel], d[sel])
+            erode[sel] = pr.erodes(v_n[sel], d[sel])
+            e[sel] = pr.restitution_at(v_n[sel])
+            xi[sel] = pr.flattening
         bond = (self.rng.random(len(pid)) < p_bond) & ~erode
         delete = []
         # bonded: a splat on the contact plane, fixed
@@ -433,6 +491,7 @@ class _Driver:
             self.in_lammps[pb] = True
             r.bond_target[pb] = tmat[bond]
             r.position[pb] = x[lb]
+            self.grid.add(pb, x[lb])
             r.base[pb], r.cap_height[pb], r.footprint[pb], r.sphere_radius[pb] = base[bond], h, a, R
             for i, Ri, ai in zip(lb, R, a):
                 self.hmap.add_cap(x[i], Ri, ai)
@@ -450,6 +509,7 @@ class _Driver:
             splats = splats[r.fate[splats] == COATING]
             r.fate[splats] = ERODED
             self.in_lammps[splats] = False
+            self.grid.remove(splats)
             delete += (splats + 1).tolist()
             self.run_.substrate_erosions += int(np.sum(hit == SUBSTRATE))
         # rebound: restitution of the normal velocity, put back to touching
@@ -465,7 +525,9 @@ class _Driver:
             v[lr] = v_out * (self.v_nominal / np.maximum(speed, 1e-30))[:, None]
             self.last_hit[pid[reb]] = x[lr]
             self.hit_check[pid[reb]] = self.n_checks
-            x[lr] += (np.maximum(overlap[reb], 0.0) * 1.0001)[:, None] * nr
+            dx = (np.maximum(overlap[reb], 0.0) * 1.0001)[:, None] * nr
+            x[lr] += dx
+            self._push(lr, m["id"], dx)
             # carried off by the gas: after MAX_IMPACTS impacts, or slower than SLOW_REBOUND of
             # the mean speed (the jet's stagnation flow turns such particles away)
             slow = speed < SLOW_REBOUND * self.s.velocity.mean
@@ -496,7 +558,9 @@ class _Driver:
             if np.any(inside):
                 k = flying[inside]
                 nrm = d[inside] / np.maximum(dist[inside], 1e-30)[:, None]
-                x[k] = x[j] + nrm * ((Rj + rad[k]) * 1.0001)[:, None]
+                new = x[j] + nrm * ((Rj + rad[k]) * 1.0001)[:, None]
+                self._push(k, m["id"], new - x[k])
+                x[k] = new
                 # reduce to the box again happens at LAMMPS' next neighbour build
 
     def _leave(self, m, flying) -> bool:
@@ -542,6 +606,7 @@ class _Driver:
         if not len(gone):
             return
         self.in_lammps[gone] = False
+        self.grid.remove(gone)
         self.retired += len(gone)
         self._discard((gone + 1).tolist())
 

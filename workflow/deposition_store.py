@@ -6,7 +6,8 @@ Layout (every dataset has a `units` attribute):
                substrate_width [m], materials (JSON list: powder index -> material), fates (JSON:
                code -> name), wall_time [s], cpu_time [s], steps, checks, sim_time [s], kicked, substrate_erosions,
                rebounds_decided (rebounds that could bond or erode nowhere, decided at once),
-               retired (buried splats taken out of LAMMPS),
+               retired (buried splats taken out of LAMMPS), neighbour_builds (LAMMPS'),
+               contacts, late_contacts (found deeper than 1.5 checks' flight),
                outcomes_source, outcomes_resolution, coldspray_version, lammps_version
   /config      the study TOML as given;  /outcomes  the outcome table TOML used
   /particles/  one entry per fed particle, in feed order:
@@ -67,6 +68,8 @@ def write_deposit(path: Path, study, table, run, fates: dict, versions: dict) ->
             a["kicked"], a["substrate_erosions"] = run.kicked, run.substrate_erosions
             a["retired"], a["checks"] = run.retired, run.checks
             a["rebounds_decided"] = run.decided
+            a["neighbour_builds"] = run.neighbour_builds
+            a["contacts"], a["late_contacts"] = run.contacts, run.late_contacts
             a["outcomes_source"], a["outcomes_resolution"] = str(table.source), table.resolution
             for k, v in versions.items():
                 a[k] = v

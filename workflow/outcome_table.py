@@ -26,6 +26,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from .errors import StudyError
 from .schema import Field, Reader, parse_toml, read_toml_text
 
@@ -89,13 +91,11 @@ class PairOutcome:
 
     def v_cr(self, d):
         """m/s, critical velocity at diameter d [m] (array or scalar)."""
-        import numpy as np
         return self.vcr_F * np.power(np.asarray(d, dtype=float) / D_UNIT, -self.vcr_n)
 
     def bond_probability(self, v, d):
         """Probability [1] that an impact at normal speed v [m/s] bonds (0 above v_er, and 0
         everywhere for a pair that bonded at no simulated speed: vcr_open_high)."""
-        import numpy as np
         v = np.asarray(v, dtype=float)
         if self.vcr_open_high:
             return np.zeros(np.broadcast(v, np.asarray(d, dtype=float)).shape)
@@ -112,7 +112,6 @@ class PairOutcome:
     def lowest_consequential_speed(self, d):
         """m/s, the lowest impact speed at diameter d [m] at which an impact can still bond
         (probability >= P_NEGLIGIBLE) or erode; below it the impact is certainly a rebound."""
-        import numpy as np
         vc = self.v_cr(d)
         v = vc * max(1.0 + self.vcr_spread * Z_NEGLIGIBLE, 0.0) if self.vcr_spread > 0.0 else vc
         if self.vcr_open_high:  # never bonds: only erosion can matter
@@ -123,7 +122,6 @@ class PairOutcome:
 
     def erodes(self, v, d):
         """True where an impact at v [m/s] erodes (v >= v_er)."""
-        import numpy as np
         v = np.asarray(v, dtype=float)
         if self.ver_ratio <= 0.0:
             return np.zeros(v.shape, dtype=bool)
@@ -131,16 +129,14 @@ class PairOutcome:
 
     def restitution_at(self, v):
         """Restitution [1] of a rebound at normal speed v [m/s], at most 1."""
-        import numpy as np
         v = np.maximum(np.asarray(v, dtype=float), 1.0)
         e = self.restitution * np.power(v / self.restitution_velocity, -self.restitution_exponent)
         return np.minimum(e, 1.0)
 
 
 def _erf(x):
-    import numpy as np
-    from math import erf
-    return np.vectorize(erf, otypes=[float])(x)
+    x = np.asarray(x, dtype=float)
+    return np.fromiter((math.erf(v) for v in x.ravel()), float, x.size).reshape(x.shape)
 
 
 @dataclass(frozen=True)
