@@ -130,6 +130,19 @@ def sweep_run(tmp_path_factory):
     return study, out, run_study(study, out, progress=False, jobs=2)
 
 
+@pytest.fixture(scope="session")
+def plugin_built():
+    """The coldspray plugin built once per session, for the tests that run its example decks
+    (through plugin/testing_support.py); skipped with the reason if it cannot be built."""
+    sys.path.insert(0, str(ROOT / "plugin"))
+    import testing_support as ts
+
+    try:
+        ts.build_plugin()
+    except Exception as exc:  # pragma: no cover
+        pytest.skip(f"plugin could not be built: {exc}")
+
+
 # Fixtures that run the real LAMMPS: a test using one must carry the `lammps` marker, so that
 # `make test-fast` (-m "not lammps ...") never starts LAMMPS.
 LAMMPS_FIXTURES = {"elastic_run", "sweep_run", "short_sweep"}

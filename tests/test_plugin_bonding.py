@@ -15,17 +15,9 @@ import pytest
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "plugin"))
 import testing_support as ts  # noqa: E402
 
-pytestmark = [pytest.mark.plugin, pytest.mark.lammps]
+pytestmark = [pytest.mark.plugin, pytest.mark.lammps, pytest.mark.usefixtures("plugin_built")]
 V = 0.25
 NAMES = ["t", "wk", "bd", "be", "etot", "bonds", "conts", "ylow"]
-
-
-@pytest.fixture(scope="module", autouse=True)
-def plugin_built():
-    try:
-        ts.build_plugin()
-    except Exception as exc:  # pragma: no cover
-        pytest.skip(f"plugin could not be built: {exc}")
 
 
 def start(**kw):

@@ -18,19 +18,11 @@ import pytest
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "plugin"))
 import testing_support as ts  # noqa: E402
 
-pytestmark = [pytest.mark.plugin, pytest.mark.lammps]
+pytestmark = [pytest.mark.plugin, pytest.mark.lammps, pytest.mark.usefixtures("plugin_built")]
 
 L0 = 1.0e-6   # m, lattice spacing of the deck
 NX = 16       # particles per side
 U = 10.0      # m/s, velocity scale of the fields
-
-
-@pytest.fixture(scope="module", autouse=True)
-def plugin_built():
-    try:
-        ts.build_plugin()
-    except Exception as exc:  # pragma: no cover
-        pytest.skip(f"plugin could not be built: {exc}")
 
 
 def hourglass_force(field, frame, bx="sm"):
