@@ -392,11 +392,13 @@ class _Driver:
         recent = [j for j in (m["loc"][np.asarray(self.recent, dtype=np.int64) + 1] if self.recent else [])
                   if j >= 0]
         if recent and len(fl):
-            dr = x[fl][:, None, :] - x[recent][None, :, :]
+            # only the flying particles low enough to reach one of them (most fly far above)
+            low = fl[x[fl, 2] - rad[fl] < float(np.max(x[recent, 2] + rad[recent]))]
+            dr = x[low][:, None, :] - x[recent][None, :, :]
             dr[..., 0] -= self.s.substrate.length * np.round(dr[..., 0] / self.s.substrate.length)
             dr[..., 1] -= self.s.substrate.width * np.round(dr[..., 1] / self.s.substrate.width)
-            near = np.any(np.einsum("ijk,ijk->ij", dr, dr) < (rad[fl][:, None] + rad[recent][None, :]) ** 2, axis=1)
-            touched = np.union1d(touched, fl[near])
+            near = np.any(np.einsum("ijk,ijk->ij", dr, dr) < (rad[low][:, None] + rad[recent][None, :]) ** 2, axis=1)
+            touched = np.union1d(touched, low[near])
         seen = set(wall.tolist())
         touched = [i for i in touched if i not in seen]
         if touched:
