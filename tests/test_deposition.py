@@ -223,7 +223,8 @@ def test_de_is_one_when_every_impact_bonds(tmp_path):
     # the coating grows fastest here, and every contact is still found within about one check's
     # flight: LAMMPS' neighbour lists, rebuilt on a schedule, missed none for long (with builds
     # every 4 skins of flight, a third of the contacts came late)
-    assert 0 < summ["late_contacts"] <= 0.01 * summ["contacts"]
+    assert summ["contacts"] >= summ["particles_fed"]
+    assert summ["late_contacts"] <= 0.01 * summ["contacts"]
     comp = summ["coating_composition"]["mass_fraction"]
     fed_al = c.p["mass"][c.p["material"] == 0].sum() / c.p["mass"].sum()
     assert comp["Al"] == pytest.approx(fed_al)

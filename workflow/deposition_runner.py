@@ -368,6 +368,11 @@ class _Driver:
         m = self._arrays()
         x, rad = m["x"], m["radius"]
         fl = m["loc"][flying + 1]  # local indices of the flying particles
+        # a contact force can leave a particle faster than the nominal speed the build schedule
+        # assumes (a splat entering the lists over it): the extra flight counts as a move
+        fast = np.linalg.norm(m["v"][fl], axis=1) - self.v_nominal
+        if np.any(fast > 0.0):
+            self.moved[flying] += np.maximum(fast, 0.0) * STEPS_PER_CHECK * self.dt
         # splats made in the last RECENT_CHECKS checks (see below)
         self._recent_log.append(self.recent_new)
         self.recent_new = []
