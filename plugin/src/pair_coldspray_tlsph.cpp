@@ -528,29 +528,38 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
 
   const int inum = list->inum;
   int *ilist = list->ilist;
+  // What entry k of owner i adds: V_j X_ij (x) g to A_i (only when the shape is rebuilt), and the
+  // same outer products of x_ij and v_ij to the sums of F_i and Fdot_i; to_j: also V_i times them
+  // to partner j's sums (j owned). One definition for every loop below, so each term has the same
+  // bits whichever thread or loop adds it.
+  auto entry = [&](int i, int k, bool to_i, bool to_j) {
+    const Partner &P = partners[k];
+    const int j = P.j;
+    const double xij[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
+    const double vij[3] = {vest[j][0] - vest[i][0], vest[j][1] - vest[i][1], vest[j][2] - vest[i][2]};
+    if (to_i) {
+      if (shape) t_add_outer(&A[9 * i], vfrac[j], P.X, P.g);
+      t_add_outer(&Fs[9 * i], vfrac[j], xij, P.g);
+      t_add_outer(&Fds[9 * i], vfrac[j], vij, P.g);
+    }
+    if (to_j) {
+      if (shape) t_add_outer(&A[9 * j], vfrac[i], P.X, P.g);
+      t_add_outer(&Fs[9 * j], vfrac[i], xij, P.g);
+      t_add_outer(&Fds[9 * j], vfrac[i], vij, P.g);
+    }
+  };
   if (threaded) {
     // the blocks of the force pass (rblock, xlist in the header): each block on one thread adds
     // the cross entries of earlier blocks to its particles, scatters its rows as the one-thread
     // loop below does (a cross entry to its owner only), then adds the cross entries of later
     // blocks: every sum in entry order, bit-identical to one thread
-    auto add = [&](int o, int j, double V, const double *X, const double *g, double *Ai, double *Fi, double *Fdi) {
-      const double xij[3] = {x[j][0] - x[o][0], x[j][1] - x[o][1], x[j][2] - x[o][2]};
-      const double vij[3] = {vest[j][0] - vest[o][0], vest[j][1] - vest[o][1], vest[j][2] - vest[o][2]};
-      if (shape) t_add_outer(Ai, V, X, g);
-      t_add_outer(Fi, V, xij, g);
-      t_add_outer(Fdi, V, vij, g);
-    };
     auto zero = [&](int i) {
       if (shape) t_zero(&A[9 * i]);
       t_zero(&Fs[9 * i]);
       t_zero(&Fds[9 * i]);
     };
-    // side entry g of particle i (its owner's row in another block)
-    auto side = [&](int i, int g) {
-      const Partner &P = partners[gentry[g]];
-      const int o = gowner[g];
-      add(o, i, vfrac[o], P.X, P.g, &A[9 * i], &Fs[9 * i], &Fds[9 * i]);
-    };
+    // side entry g of particle i (its owner's row in another block): the partner's half only
+    auto side = [&](int g) { entry(gowner[g], gentry[g], false, true); };
     const int nb = (int) rblock.size() - 1;
 #pragma omp parallel num_threads(nthreads)
     {
@@ -559,29 +568,15 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
         for (int ii = rblock[blk]; ii < rblock[blk + 1]; ii++) {
           const int i = ilist[ii];
           zero(i);
-          for (int g = gstart[i]; g < xbefore[i]; g++) side(i, g);
+          for (int g = gstart[i]; g < xbefore[i]; g++) side(g);
         }
         for (int ii = rblock[blk]; ii < rblock[blk + 1]; ii++) {
           const int i = ilist[ii];
-          for (int k = pstart[ii]; k < pstart[ii + 1]; k++) {
-            const Partner &P = partners[k];
-            const int j = P.j;
-            const double xij[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
-            const double vij[3] = {vest[j][0] - vest[i][0], vest[j][1] - vest[i][1],
-                                   vest[j][2] - vest[i][2]};
-            if (shape) t_add_outer(&A[9 * i], vfrac[j], P.X, P.g);
-            t_add_outer(&Fs[9 * i], vfrac[j], xij, P.g);
-            t_add_outer(&Fds[9 * i], vfrac[j], vij, P.g);
-            if (j < nlocal && xidx[k] < 0) {
-              if (shape) t_add_outer(&A[9 * j], vfrac[i], P.X, P.g);
-              t_add_outer(&Fs[9 * j], vfrac[i], xij, P.g);
-              t_add_outer(&Fds[9 * j], vfrac[i], vij, P.g);
-            }
-          }
+          for (int k = pstart[ii]; k < pstart[ii + 1]; k++) entry(i, k, true, partners[k].j < nlocal && xidx[k] < 0);
         }
         for (int ii = rblock[blk]; ii < rblock[blk + 1]; ii++) {
           const int i = ilist[ii];
-          for (int g = xafter[i]; g < gstart[i + 1]; g++) side(i, g);
+          for (int g = xafter[i]; g < gstart[i + 1]; g++) side(g);
         }
       }
       // owned particles without a row: only cross entries
@@ -589,28 +584,14 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
       for (int i = 0; i < nlocal; i++)
         if (pblock[i] < 0) {
           zero(i);
-          for (int g = gstart[i]; g < gstart[i + 1]; g++) side(i, g);
+          for (int g = gstart[i]; g < gstart[i + 1]; g++) side(g);
         }
     }
   } else
-  for (int ii = 0; ii < inum; ii++) {
-    const int i = ilist[ii];
-    for (int k = pstart[ii]; k < pstart[ii + 1]; k++) {
-      const Partner &P = partners[k];
-      const int j = P.j;
-      const double xij[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
-      const double vij[3] = {vest[j][0] - vest[i][0], vest[j][1] - vest[i][1],
-                             vest[j][2] - vest[i][2]};
-      if (shape) t_add_outer(&A[9 * i], vfrac[j], P.X, P.g);
-      t_add_outer(&Fs[9 * i], vfrac[j], xij, P.g);
-      t_add_outer(&Fds[9 * i], vfrac[j], vij, P.g);
-      if (j < nlocal) {
-        if (shape) t_add_outer(&A[9 * j], vfrac[i], P.X, P.g);
-        t_add_outer(&Fs[9 * j], vfrac[i], xij, P.g);
-        t_add_outer(&Fds[9 * j], vfrac[i], vij, P.g);
-      }
+    for (int ii = 0; ii < inum; ii++) {
+      const int i = ilist[ii];
+      for (int k = pstart[ii]; k < pstart[ii + 1]; k++) entry(i, k, true, partners[k].j < nlocal);
     }
-  }
 
   if (shape) {
     // partner count, and the rate sum_j c_ij / m_i [1/s] at which the viscous hourglass control
