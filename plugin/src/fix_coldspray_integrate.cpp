@@ -140,7 +140,7 @@ void FixColdsprayIntegrate::clear_channels()
 {
   const int nmax = atom->nmax, row = NCHAN * CHAN_STRIDE;
   if (!chan || nmax <= 0) return;
-  // rows on the threads: the fill of 16 doubles per particle each step is a pass over memory
+  // at setup only (each step, final_integrate empties the rows it reads); rows on the threads
   double *c = &chan[0][0];
 #pragma omp parallel for num_threads(nthreads) schedule(static)
   for (int i = 0; i < nmax; i++) std::fill(c + (size_t) row * i, c + (size_t) row * (i + 1), 0.0);
@@ -195,13 +195,17 @@ void FixColdsprayIntegrate::final_integrate()
   const double hdt = 0.5 * update->dt;
   // booked sense of F.a per channel: dissipation (-work) for AE, VD, FD; work for WK
   static constexpr double SIGN[NCHAN] = {-1.0, -1.0, -1.0, 1.0};
-  // per particle: book_channel writes row i only
+  // per particle: book_channel writes row i only. Each particle's channel row is emptied here
+  // once read (while it is in cache), for the next step's force calls: only owned rows are ever
+  // filled (the force styles add to partners j < nlocal only), and setup clears them all.
+  const int row = NCHAN * CHAN_STRIDE;
 #pragma omp parallel for num_threads(nthreads) schedule(static)
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit)) {
       // moved by something else (fix move, ...): no kicks of ours, the power at its velocity
       for (int c = 0; c < NCHAN; c++)
         if (chan[i][c * CHAN_STRIDE + 3] != 0.0) book_channel(i, c, 2.0 * hdt * chan[i][c * CHAN_STRIDE + 3]);
+      std::fill(chan[i], chan[i] + row, 0.0);
       continue;
     }
     const double s = hdt / rmass[i];
@@ -219,8 +223,8 @@ void FixColdsprayIntegrate::final_integrate()
       pend[2 * c + 1] = fa;
     }
     for (int k = 0; k < 3; k++) v[i][k] += s * f[i][k];
+    std::fill(chan[i], chan[i] + row, 0.0);
   }
-  clear_channels();
 }
 
 void FixColdsprayIntegrate::end_of_step()

@@ -363,7 +363,10 @@ void PairColdsprayContact::compute(int eflag, int vflag)
   double **state = fixint ? fixint->state : nullptr;
   if (bondany && !state)
     error->all(FLERR, "pair coldspray/contact: bonding needs fix coldspray/integrate (it keeps the bonds)");
-  if (state)
+  // the per-step sums start from zero; the threaded pass (no bonding) zeroes each particle's
+  // on its thread, as it gathers them
+  const bool threaded = nthreads > 1 && !bondany;
+  if (state && !threaded)
     for (int i = 0; i < nlocal; i++) {
       state[i][ST_CE] = 0.0;
       state[i][ST_BE] = 0.0;
@@ -408,9 +411,9 @@ void PairColdsprayContact::compute(int eflag, int vflag)
       rows(0, inum, cj);
     cstart[inum] = (int) cj.size();
     cand_ncalls = neighbor->ncalls;
-    if (nthreads > 1 && !bondany) build_contact_gather();
+    if (threaded) build_contact_gather();
   }
-  if (nthreads > 1 && !bondany) {
+  if (threaded) {
     compute_threaded(state, advance);
     return;
   }
@@ -606,6 +609,11 @@ void PairColdsprayContact::compute_threaded(double **state, bool advance)
 
 #pragma omp parallel for num_threads(nthreads) schedule(static)
   for (int i = 0; i < nlocal; i++) {
+    if (state) {
+      state[i][ST_CE] = 0.0;
+      state[i][ST_BE] = 0.0;
+      state[i][ST_NCONT] = 0.0;
+    }
     for (int g = cgstart[i]; g < cgstart[i + 1]; g++) {
       const int c = cgentry[g];
       const double *b = &buf[NB * (size_t) c];

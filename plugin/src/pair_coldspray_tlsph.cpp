@@ -548,6 +548,32 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
       t_add_outer(&Fds[9 * j], vfrac[i], vij, P.g);
     }
   };
+  // F = (sum) B and Fdot = (sum) B of particle i once its sums are complete; L = Fdot F^-1
+  auto finish = [&](int i) {
+    valid[i] = 0.0;
+    if (state[i][ST_NPART] == 0) {
+      t_identity(Fdef[i]);
+      t_zero(Fdot[i]);
+    } else {
+      t_mul(&Fs[9 * i], Bmat[i], Fdef[i]);
+      t_mul(&Fds[9 * i], Bmat[i], Fdot[i]);
+      if (dim == 2) {
+        Fdef[i][2] = Fdef[i][5] = Fdef[i][6] = Fdef[i][7] = 0.0;
+        Fdef[i][8] = 1.0;
+        Fdot[i][2] = Fdot[i][5] = Fdot[i][6] = Fdot[i][7] = Fdot[i][8] = 0.0;
+      }
+      // a collapsed or inverted F (det < 1e-3) also makes the particle detached for this step
+      double Finv[9];
+      if (t_det(Fdef[i]) >= 1.0e-3 && t_inverse(Fdef[i], Finv, 1.0e-14)) {
+        valid[i] = 1.0;
+        t_mul(Fdot[i], Finv, Lcur[i]);
+      } else {
+        t_identity(Fdef[i]);
+        t_zero(Fdot[i]);
+      }
+    }
+    if (valid[i] == 0.0) t_zero(Lcur[i]);
+  };
   if (threaded) {
     // the blocks of the force pass (rblock, xlist in the header): each block on one thread adds
     // the cross entries of earlier blocks to its particles, scatters its rows as the one-thread
@@ -574,9 +600,12 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
           const int i = ilist[ii];
           for (int k = pstart[ii]; k < pstart[ii + 1]; k++) entry(i, k, true, partners[k].j < nlocal && xidx[k] < 0);
         }
+        // the block's sums are complete (no other thread adds to its particles): without a
+        // shape rebuild, F and Fdot follow at once, while the sums are in cache
         for (int ii = rblock[blk]; ii < rblock[blk + 1]; ii++) {
           const int i = ilist[ii];
           for (int g = xafter[i]; g < gstart[i + 1]; g++) side(g);
+          if (!shape) finish(i);
         }
       }
       // owned particles without a row: only cross entries
@@ -585,6 +614,7 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
         if (pblock[i] < 0) {
           zero(i);
           for (int g = gstart[i]; g < gstart[i + 1]; g++) side(g);
+          if (!shape) finish(i);
         }
     }
   } else
@@ -598,10 +628,10 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
     // would damp a particle if all its pairs were plastic (c_ij of force_pass with intact = 1)
     std::vector<int> np(nlocal, 0);
     double *rmass = atom->rmass;
-    for (int i = 0; i < nlocal; i++) hgrate[i] = 0.0;
     if (threaded) {
 #pragma omp parallel for num_threads(nthreads) schedule(static)
       for (int i = 0; i < nlocal; i++) {
+        hgrate[i] = 0.0;
         in_entry_order(
             i, [&](int kp) { np[i]++; hgrate[i] += viscous_hg_coefficient(i, partners[kp].j, partners[kp]) / rmass[i]; },
             [&](int g) {
@@ -609,18 +639,20 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
               hgrate[i] += viscous_hg_coefficient(gowner[g], i, partners[gentry[g]]) / rmass[i];
             });
       }
-    } else
-    for (int ii = 0; ii < inum; ii++) {
-      const int i = ilist[ii];
-      for (int k = pstart[ii]; k < pstart[ii + 1]; k++) {
-        const Partner &P = partners[k];
-        const int j = P.j;
-        const double cij = viscous_hg_coefficient(i, j, P);
-        np[i]++;
-        hgrate[i] += cij / rmass[i];
-        if (j < nlocal) {
-          np[j]++;
-          hgrate[j] += cij / rmass[j];
+    } else {
+      for (int i = 0; i < nlocal; i++) hgrate[i] = 0.0;
+      for (int ii = 0; ii < inum; ii++) {
+        const int i = ilist[ii];
+        for (int k = pstart[ii]; k < pstart[ii + 1]; k++) {
+          const Partner &P = partners[k];
+          const int j = P.j;
+          const double cij = viscous_hg_coefficient(i, j, P);
+          np[i]++;
+          hgrate[i] += cij / rmass[i];
+          if (j < nlocal) {
+            np[j]++;
+            hgrate[j] += cij / rmass[j];
+          }
         }
       }
     }
@@ -648,31 +680,9 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
     shape_dirty = false;
   }
 
+  if (!(threaded && !shape)) {
 #pragma omp parallel for num_threads(nthreads) schedule(static)
-  for (int i = 0; i < nlocal; i++) {
-    valid[i] = 0.0;
-    if (state[i][ST_NPART] == 0) {
-      t_identity(Fdef[i]);
-      t_zero(Fdot[i]);
-    } else {
-      t_mul(&Fs[9 * i], Bmat[i], Fdef[i]);
-      t_mul(&Fds[9 * i], Bmat[i], Fdot[i]);
-      if (dim == 2) {
-        Fdef[i][2] = Fdef[i][5] = Fdef[i][6] = Fdef[i][7] = 0.0;
-        Fdef[i][8] = 1.0;
-        Fdot[i][2] = Fdot[i][5] = Fdot[i][6] = Fdot[i][7] = Fdot[i][8] = 0.0;
-      }
-      // a collapsed or inverted F (det < 1e-3) also makes the particle detached for this step
-      double Finv[9];
-      if (t_det(Fdef[i]) >= 1.0e-3 && t_inverse(Fdef[i], Finv, 1.0e-14)) {
-        valid[i] = 1.0;
-        t_mul(Fdot[i], Finv, Lcur[i]);
-      } else {
-        t_identity(Fdef[i]);
-        t_zero(Fdot[i]);
-      }
-    }
-    if (valid[i] == 0.0) t_zero(Lcur[i]);
+    for (int i = 0; i < nlocal; i++) finish(i);
   }
 }
 
@@ -1188,17 +1198,33 @@ void PairColdsprayTLSPH::compute(int eflag, int vflag)
     // largest measure per body (one slot for all bodies with refbodies all)
     const int nslot = ref_per_body ? (int) maxmol + 1 : 1;
     std::vector<double> dmax(nslot, 0.0), dall(nslot, 0.0);
-    std::vector<double> measure(atom->nlocal);
-#pragma omp parallel for num_threads(nthreads) schedule(static)
-    for (int i = 0; i < atom->nlocal; i++) measure[i] = reference_measure(i);
-    for (int i = 0; i < atom->nlocal; i++) {
-      const tagint mol = atom->molecule[i];
-      if (ref_per_body && (mol < 0 || mol > maxmol))
-        error->one(FLERR, "pair_style coldspray/tlsph refbodies each: molecule ID {} appeared after the run "
-                   "started (largest at its start: {})", mol, maxmol);
-      const int b = ref_per_body ? (int) mol : 0;
-      dmax[b] = std::max(dmax[b], measure[i]);
+    const int nlocal = atom->nlocal;
+    tagint *molecule = atom->molecule;
+    int bad = nlocal;    // first particle with a molecule ID beyond the slots
+    // each thread's largest measures, then the largest of those: a maximum is exact in any order
+#pragma omp parallel num_threads(nthreads)
+    {
+      std::vector<double> mine(nslot, 0.0);
+      int mybad = nlocal;
+#pragma omp for schedule(static) nowait
+      for (int i = 0; i < nlocal; i++) {
+        const tagint mol = molecule[i];
+        if (ref_per_body && (mol < 0 || mol > maxmol)) {
+          mybad = std::min(mybad, i);
+          continue;
+        }
+        const int b = ref_per_body ? (int) mol : 0;
+        mine[b] = std::max(mine[b], reference_measure(i));
+      }
+#pragma omp critical
+      {
+        for (int b = 0; b < nslot; b++) dmax[b] = std::max(dmax[b], mine[b]);
+        bad = std::min(bad, mybad);
+      }
     }
+    if (bad < nlocal)
+      error->one(FLERR, "pair_style coldspray/tlsph refbodies each: molecule ID {} appeared after the run "
+                 "started (largest at its start: {})", molecule[bad], maxmol);
     MPI_Allreduce(dmax.data(), dall.data(), nslot, MPI_DOUBLE, MPI_MAX, world);
     for (int b = 0; b < nslot; b++)
       if (dall[b] > refupdate_strain) {
