@@ -461,12 +461,25 @@ void PairColdsprayTLSPH::build_gather()
     gsplit[i] = s;
   }
 
-  // force-pass blocks: consecutive rows with about as many entries each
+  // Blocks: consecutive rows with about as much work each. A row's work is its particle's
+  // partner count, the entries of its row plus those naming it (each entry adds to both
+  // particles, and the partner's half lands in the partner's block), plus BLOCK_ROW_WORK for the
+  // per-particle work (zeroing the sums, F and L from them). Rows later in the list (higher up in
+  // LAMMPS' spatial sort: the powder, with free surfaces) have fewer entries of their own per
+  // partner, so splitting by a row's own entries gave the second block 7 % more work in the force
+  // pass and 12 % in the deformation pass (seed-3d, thread CPU times per block, measured).
+  static constexpr long BLOCK_ROW_WORK = 2;
   const int nb = std::max(1, nthreads);
+  std::vector<long> wsum(inum + 1, 0);
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    const long side = (i < nlocal) ? gstart[i + 1] - gstart[i] : 0;
+    wsum[ii + 1] = wsum[ii] + (pstart[ii + 1] - pstart[ii]) + side + BLOCK_ROW_WORK;
+  }
   rblock.assign(nb + 1, inum);
   rblock[0] = 0;
   for (int b = 1; b < nb; b++)
-    rblock[b] = (int) (std::lower_bound(pstart.begin(), pstart.begin() + inum, (int) ((long) nent * b / nb)) - pstart.begin());
+    rblock[b] = (int) (std::lower_bound(wsum.begin(), wsum.begin() + inum, wsum[inum] * b / nb) - wsum.begin());
   pblock.assign(nlocal, -1);
   for (int b = 0; b < nb; b++)
     for (int ii = rblock[b]; ii < rblock[b + 1]; ii++) pblock[ilist[ii]] = b;

@@ -115,8 +115,8 @@ class PairColdsprayTLSPH : public Pair {
                                               // ascending, those before its row end at gsplit[i]
   std::vector<int> gowner;        // owner (list row's particle) of each side entry (same index as gentry)
   bool gather_dirty;              // the partner cache changed since the gather lists were built
-  // Deformation and force passes on threads: the rows split into one block of consecutive rows per thread (as many
-  // entries in each). A thread scatters its block's entries to both particles as the one-thread
+  // Deformation and force passes on threads: the rows split into one block of consecutive rows per thread (about
+  // as much work in each: build_gather). A thread scatters its block's entries to both particles as the one-thread
   // loop does, except "cross" entries, whose partner is an owned particle of another block: their
   // terms are computed first (xbuf) and the partner's thread adds them, those of earlier blocks
   // before its block's entries and those of later blocks after, so every sum keeps entry order.
