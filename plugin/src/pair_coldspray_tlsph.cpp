@@ -405,17 +405,25 @@ void PairColdsprayTLSPH::build_partners()
   partners.clear();
   pstart.assign(inum + 1, 0);
   if (nthreads > 1 && !periodic) {
-    // one block of consecutive rows per thread, joined in block order: the one-thread list
+    // one block of consecutive rows per thread, joined in block order: the one-thread list. The
+    // first block is written straight into the list, the others into buffers kept from build to
+    // build: fresh ones cost a page fault per 4 kB at every build (1.2 s in the 13 builds of the
+    // 5 ns seed-3d bench deck on 2 threads, as long as on one)
     const int nb = nthreads;
-    std::vector<std::vector<Partner>> part(nb);
+    partner_blocks.resize(nb);
     std::vector<size_t> off(nb + 1, 0);
 #pragma omp parallel for num_threads(nthreads) schedule(static, 1)
-    for (int b = 0; b < nb; b++) rows((int) ((long) inum * b / nb), (int) ((long) inum * (b + 1) / nb), part[b]);
-    for (int b = 0; b < nb; b++) off[b + 1] = off[b] + part[b].size();
+    for (int b = 0; b < nb; b++) {
+      std::vector<Partner> &out = (b == 0) ? partners : partner_blocks[b];
+      out.clear();
+      rows((int) ((long) inum * b / nb), (int) ((long) inum * (b + 1) / nb), out);
+    }
+    off[1] = partners.size();
+    for (int b = 1; b < nb; b++) off[b + 1] = off[b] + partner_blocks[b].size();
     partners.resize(off[nb]);
 #pragma omp parallel for num_threads(nthreads) schedule(static, 1)
-    for (int b = 0; b < nb; b++) {
-      std::copy(part[b].begin(), part[b].end(), partners.begin() + off[b]);
+    for (int b = 1; b < nb; b++) {
+      std::copy(partner_blocks[b].begin(), partner_blocks[b].end(), partners.begin() + off[b]);
       for (int ii = (int) ((long) inum * b / nb); ii < (int) ((long) inum * (b + 1) / nb); ii++) pstart[ii] += (int) off[b];
     }
   } else
@@ -461,12 +469,25 @@ void PairColdsprayTLSPH::build_gather()
     gsplit[i] = s;
   }
 
-  // force-pass blocks: consecutive rows with about as many entries each
+  // Blocks: consecutive rows with about as much work each. A row's work is its particle's
+  // partner count, the entries of its row plus those naming it (each entry adds to both
+  // particles, and the partner's half lands in the partner's block), plus BLOCK_ROW_WORK for the
+  // per-particle work (zeroing the sums, F and L from them). Rows later in the list (higher up in
+  // LAMMPS' spatial sort: the powder, with free surfaces) have fewer entries of their own per
+  // partner, so splitting by a row's own entries gave the second block 7 % more work in the force
+  // pass and 12 % in the deformation pass (seed-3d, thread CPU times per block, measured).
+  static constexpr long BLOCK_ROW_WORK = 2;
   const int nb = std::max(1, nthreads);
+  std::vector<long> wsum(inum + 1, 0);
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    const long side = (i < nlocal) ? gstart[i + 1] - gstart[i] : 0;
+    wsum[ii + 1] = wsum[ii] + (pstart[ii + 1] - pstart[ii]) + side + BLOCK_ROW_WORK;
+  }
   rblock.assign(nb + 1, inum);
   rblock[0] = 0;
   for (int b = 1; b < nb; b++)
-    rblock[b] = (int) (std::lower_bound(pstart.begin(), pstart.begin() + inum, (int) ((long) nent * b / nb)) - pstart.begin());
+    rblock[b] = (int) (std::lower_bound(wsum.begin(), wsum.begin() + inum, wsum[inum] * b / nb) - wsum.begin());
   pblock.assign(nlocal, -1);
   for (int b = 0; b < nb; b++)
     for (int ii = rblock[b]; ii < rblock[b + 1]; ii++) pblock[ilist[ii]] = b;
@@ -528,29 +549,64 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
 
   const int inum = list->inum;
   int *ilist = list->ilist;
+  // What entry k of owner i adds: V_j X_ij (x) g to A_i (only when the shape is rebuilt), and the
+  // same outer products of x_ij and v_ij to the sums of F_i and Fdot_i; to_j: also V_i times them
+  // to partner j's sums (j owned). One definition for every loop below, so each term has the same
+  // bits whichever thread or loop adds it.
+  auto entry = [&](int i, int k, bool to_i, bool to_j) {
+    const Partner &P = partners[k];
+    const int j = P.j;
+    const double xij[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
+    const double vij[3] = {vest[j][0] - vest[i][0], vest[j][1] - vest[i][1], vest[j][2] - vest[i][2]};
+    if (to_i) {
+      if (shape) t_add_outer(&A[9 * i], vfrac[j], P.X, P.g);
+      t_add_outer(&Fs[9 * i], vfrac[j], xij, P.g);
+      t_add_outer(&Fds[9 * i], vfrac[j], vij, P.g);
+    }
+    if (to_j) {
+      if (shape) t_add_outer(&A[9 * j], vfrac[i], P.X, P.g);
+      t_add_outer(&Fs[9 * j], vfrac[i], xij, P.g);
+      t_add_outer(&Fds[9 * j], vfrac[i], vij, P.g);
+    }
+  };
+  // F = (sum) B and Fdot = (sum) B of particle i once its sums are complete; L = Fdot F^-1
+  auto finish = [&](int i) {
+    valid[i] = 0.0;
+    if (state[i][ST_NPART] == 0) {
+      t_identity(Fdef[i]);
+      t_zero(Fdot[i]);
+    } else {
+      t_mul(&Fs[9 * i], Bmat[i], Fdef[i]);
+      t_mul(&Fds[9 * i], Bmat[i], Fdot[i]);
+      if (dim == 2) {
+        Fdef[i][2] = Fdef[i][5] = Fdef[i][6] = Fdef[i][7] = 0.0;
+        Fdef[i][8] = 1.0;
+        Fdot[i][2] = Fdot[i][5] = Fdot[i][6] = Fdot[i][7] = Fdot[i][8] = 0.0;
+      }
+      // a collapsed or inverted F (det < 1e-3) also makes the particle detached for this step
+      double Finv[9];
+      if (t_det(Fdef[i]) >= 1.0e-3 && t_inverse(Fdef[i], Finv, 1.0e-14)) {
+        valid[i] = 1.0;
+        t_mul(Fdot[i], Finv, Lcur[i]);
+      } else {
+        t_identity(Fdef[i]);
+        t_zero(Fdot[i]);
+      }
+    }
+    if (valid[i] == 0.0) t_zero(Lcur[i]);
+  };
   if (threaded) {
     // the blocks of the force pass (rblock, xlist in the header): each block on one thread adds
     // the cross entries of earlier blocks to its particles, scatters its rows as the one-thread
     // loop below does (a cross entry to its owner only), then adds the cross entries of later
     // blocks: every sum in entry order, bit-identical to one thread
-    auto add = [&](int o, int j, double V, const double *X, const double *g, double *Ai, double *Fi, double *Fdi) {
-      const double xij[3] = {x[j][0] - x[o][0], x[j][1] - x[o][1], x[j][2] - x[o][2]};
-      const double vij[3] = {vest[j][0] - vest[o][0], vest[j][1] - vest[o][1], vest[j][2] - vest[o][2]};
-      if (shape) t_add_outer(Ai, V, X, g);
-      t_add_outer(Fi, V, xij, g);
-      t_add_outer(Fdi, V, vij, g);
-    };
     auto zero = [&](int i) {
       if (shape) t_zero(&A[9 * i]);
       t_zero(&Fs[9 * i]);
       t_zero(&Fds[9 * i]);
     };
-    // side entry g of particle i (its owner's row in another block)
-    auto side = [&](int i, int g) {
-      const Partner &P = partners[gentry[g]];
-      const int o = gowner[g];
-      add(o, i, vfrac[o], P.X, P.g, &A[9 * i], &Fs[9 * i], &Fds[9 * i]);
-    };
+    // side entry g of particle i (its owner's row in another block): the partner's half only
+    auto side = [&](int g) { entry(gowner[g], gentry[g], false, true); };
     const int nb = (int) rblock.size() - 1;
 #pragma omp parallel num_threads(nthreads)
     {
@@ -559,29 +615,18 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
         for (int ii = rblock[blk]; ii < rblock[blk + 1]; ii++) {
           const int i = ilist[ii];
           zero(i);
-          for (int g = gstart[i]; g < xbefore[i]; g++) side(i, g);
+          for (int g = gstart[i]; g < xbefore[i]; g++) side(g);
         }
         for (int ii = rblock[blk]; ii < rblock[blk + 1]; ii++) {
           const int i = ilist[ii];
-          for (int k = pstart[ii]; k < pstart[ii + 1]; k++) {
-            const Partner &P = partners[k];
-            const int j = P.j;
-            const double xij[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
-            const double vij[3] = {vest[j][0] - vest[i][0], vest[j][1] - vest[i][1],
-                                   vest[j][2] - vest[i][2]};
-            if (shape) t_add_outer(&A[9 * i], vfrac[j], P.X, P.g);
-            t_add_outer(&Fs[9 * i], vfrac[j], xij, P.g);
-            t_add_outer(&Fds[9 * i], vfrac[j], vij, P.g);
-            if (j < nlocal && xidx[k] < 0) {
-              if (shape) t_add_outer(&A[9 * j], vfrac[i], P.X, P.g);
-              t_add_outer(&Fs[9 * j], vfrac[i], xij, P.g);
-              t_add_outer(&Fds[9 * j], vfrac[i], vij, P.g);
-            }
-          }
+          for (int k = pstart[ii]; k < pstart[ii + 1]; k++) entry(i, k, true, partners[k].j < nlocal && xidx[k] < 0);
         }
+        // the block's sums are complete (no other thread adds to its particles): without a
+        // shape rebuild, F and Fdot follow at once, while the sums are in cache
         for (int ii = rblock[blk]; ii < rblock[blk + 1]; ii++) {
           const int i = ilist[ii];
-          for (int g = xafter[i]; g < gstart[i + 1]; g++) side(i, g);
+          for (int g = xafter[i]; g < gstart[i + 1]; g++) side(g);
+          if (!shape) finish(i);
         }
       }
       // owned particles without a row: only cross entries
@@ -589,38 +634,25 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
       for (int i = 0; i < nlocal; i++)
         if (pblock[i] < 0) {
           zero(i);
-          for (int g = gstart[i]; g < gstart[i + 1]; g++) side(i, g);
+          for (int g = gstart[i]; g < gstart[i + 1]; g++) side(g);
+          if (!shape) finish(i);
         }
     }
   } else
-  for (int ii = 0; ii < inum; ii++) {
-    const int i = ilist[ii];
-    for (int k = pstart[ii]; k < pstart[ii + 1]; k++) {
-      const Partner &P = partners[k];
-      const int j = P.j;
-      const double xij[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
-      const double vij[3] = {vest[j][0] - vest[i][0], vest[j][1] - vest[i][1],
-                             vest[j][2] - vest[i][2]};
-      if (shape) t_add_outer(&A[9 * i], vfrac[j], P.X, P.g);
-      t_add_outer(&Fs[9 * i], vfrac[j], xij, P.g);
-      t_add_outer(&Fds[9 * i], vfrac[j], vij, P.g);
-      if (j < nlocal) {
-        if (shape) t_add_outer(&A[9 * j], vfrac[i], P.X, P.g);
-        t_add_outer(&Fs[9 * j], vfrac[i], xij, P.g);
-        t_add_outer(&Fds[9 * j], vfrac[i], vij, P.g);
-      }
+    for (int ii = 0; ii < inum; ii++) {
+      const int i = ilist[ii];
+      for (int k = pstart[ii]; k < pstart[ii + 1]; k++) entry(i, k, true, partners[k].j < nlocal);
     }
-  }
 
   if (shape) {
     // partner count, and the rate sum_j c_ij / m_i [1/s] at which the viscous hourglass control
     // would damp a particle if all its pairs were plastic (c_ij of force_pass with intact = 1)
     std::vector<int> np(nlocal, 0);
     double *rmass = atom->rmass;
-    for (int i = 0; i < nlocal; i++) hgrate[i] = 0.0;
     if (threaded) {
 #pragma omp parallel for num_threads(nthreads) schedule(static)
       for (int i = 0; i < nlocal; i++) {
+        hgrate[i] = 0.0;
         in_entry_order(
             i, [&](int kp) { np[i]++; hgrate[i] += viscous_hg_coefficient(i, partners[kp].j, partners[kp]) / rmass[i]; },
             [&](int g) {
@@ -628,18 +660,20 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
               hgrate[i] += viscous_hg_coefficient(gowner[g], i, partners[gentry[g]]) / rmass[i];
             });
       }
-    } else
-    for (int ii = 0; ii < inum; ii++) {
-      const int i = ilist[ii];
-      for (int k = pstart[ii]; k < pstart[ii + 1]; k++) {
-        const Partner &P = partners[k];
-        const int j = P.j;
-        const double cij = viscous_hg_coefficient(i, j, P);
-        np[i]++;
-        hgrate[i] += cij / rmass[i];
-        if (j < nlocal) {
-          np[j]++;
-          hgrate[j] += cij / rmass[j];
+    } else {
+      for (int i = 0; i < nlocal; i++) hgrate[i] = 0.0;
+      for (int ii = 0; ii < inum; ii++) {
+        const int i = ilist[ii];
+        for (int k = pstart[ii]; k < pstart[ii + 1]; k++) {
+          const Partner &P = partners[k];
+          const int j = P.j;
+          const double cij = viscous_hg_coefficient(i, j, P);
+          np[i]++;
+          hgrate[i] += cij / rmass[i];
+          if (j < nlocal) {
+            np[j]++;
+            hgrate[j] += cij / rmass[j];
+          }
         }
       }
     }
@@ -667,31 +701,9 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
     shape_dirty = false;
   }
 
+  if (!(threaded && !shape)) {
 #pragma omp parallel for num_threads(nthreads) schedule(static)
-  for (int i = 0; i < nlocal; i++) {
-    valid[i] = 0.0;
-    if (state[i][ST_NPART] == 0) {
-      t_identity(Fdef[i]);
-      t_zero(Fdot[i]);
-    } else {
-      t_mul(&Fs[9 * i], Bmat[i], Fdef[i]);
-      t_mul(&Fds[9 * i], Bmat[i], Fdot[i]);
-      if (dim == 2) {
-        Fdef[i][2] = Fdef[i][5] = Fdef[i][6] = Fdef[i][7] = 0.0;
-        Fdef[i][8] = 1.0;
-        Fdot[i][2] = Fdot[i][5] = Fdot[i][6] = Fdot[i][7] = Fdot[i][8] = 0.0;
-      }
-      // a collapsed or inverted F (det < 1e-3) also makes the particle detached for this step
-      double Finv[9];
-      if (t_det(Fdef[i]) >= 1.0e-3 && t_inverse(Fdef[i], Finv, 1.0e-14)) {
-        valid[i] = 1.0;
-        t_mul(Fdot[i], Finv, Lcur[i]);
-      } else {
-        t_identity(Fdef[i]);
-        t_zero(Fdot[i]);
-      }
-    }
-    if (valid[i] == 0.0) t_zero(Lcur[i]);
+    for (int i = 0; i < nlocal; i++) finish(i);
   }
 }
 
@@ -1207,17 +1219,33 @@ void PairColdsprayTLSPH::compute(int eflag, int vflag)
     // largest measure per body (one slot for all bodies with refbodies all)
     const int nslot = ref_per_body ? (int) maxmol + 1 : 1;
     std::vector<double> dmax(nslot, 0.0), dall(nslot, 0.0);
-    std::vector<double> measure(atom->nlocal);
-#pragma omp parallel for num_threads(nthreads) schedule(static)
-    for (int i = 0; i < atom->nlocal; i++) measure[i] = reference_measure(i);
-    for (int i = 0; i < atom->nlocal; i++) {
-      const tagint mol = atom->molecule[i];
-      if (ref_per_body && (mol < 0 || mol > maxmol))
-        error->one(FLERR, "pair_style coldspray/tlsph refbodies each: molecule ID {} appeared after the run "
-                   "started (largest at its start: {})", mol, maxmol);
-      const int b = ref_per_body ? (int) mol : 0;
-      dmax[b] = std::max(dmax[b], measure[i]);
+    const int nlocal = atom->nlocal;
+    tagint *molecule = atom->molecule;
+    int bad = nlocal;    // first particle with a molecule ID beyond the slots
+    // each thread's largest measures, then the largest of those: a maximum is exact in any order
+#pragma omp parallel num_threads(nthreads)
+    {
+      std::vector<double> mine(nslot, 0.0);
+      int mybad = nlocal;
+#pragma omp for schedule(static) nowait
+      for (int i = 0; i < nlocal; i++) {
+        const tagint mol = molecule[i];
+        if (ref_per_body && (mol < 0 || mol > maxmol)) {
+          mybad = std::min(mybad, i);
+          continue;
+        }
+        const int b = ref_per_body ? (int) mol : 0;
+        mine[b] = std::max(mine[b], reference_measure(i));
+      }
+#pragma omp critical
+      {
+        for (int b = 0; b < nslot; b++) dmax[b] = std::max(dmax[b], mine[b]);
+        bad = std::min(bad, mybad);
+      }
     }
+    if (bad < nlocal)
+      error->one(FLERR, "pair_style coldspray/tlsph refbodies each: molecule ID {} appeared after the run "
+                 "started (largest at its start: {})", molecule[bad], maxmol);
     MPI_Allreduce(dmax.data(), dall.data(), nslot, MPI_DOUBLE, MPI_MAX, world);
     for (int b = 0; b < nslot; b++)
       if (dall[b] > refupdate_strain) {
@@ -1305,8 +1333,10 @@ double PairColdsprayTLSPH::memory_usage()
   const double gather = (double) (gown.capacity() + gstart.capacity() + gsplit.capacity() + gentry.capacity()) *
           sizeof(int) + (double) gowner.capacity() * sizeof(int) + (double) xbuf.capacity() * sizeof(double) +
       (double) (xidx.capacity() + xlist.capacity() + xown.capacity() + xbefore.capacity() + xafter.capacity() + pblock.capacity()) * sizeof(int);
+  double blocks = 0.0;
+  for (const auto &pb : partner_blocks) blocks += (double) pb.capacity() * sizeof(Partner);
   return 48.0 * nmax * sizeof(double) +
-      (double) partners.capacity() * sizeof(Partner) + 3.0 * shapeA.capacity() * sizeof(double) + gather;
+      (double) partners.capacity() * sizeof(Partner) + blocks + 3.0 * shapeA.capacity() * sizeof(double) + gather;
 }
 
 void *PairColdsprayTLSPH::extract(const char *name, int &dim)
