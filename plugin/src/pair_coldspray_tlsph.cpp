@@ -405,25 +405,17 @@ void PairColdsprayTLSPH::build_partners()
   partners.clear();
   pstart.assign(inum + 1, 0);
   if (nthreads > 1 && !periodic) {
-    // one block of consecutive rows per thread, joined in block order: the one-thread list. The
-    // first block is written straight into the list, the others into buffers kept from build to
-    // build: fresh ones cost a page fault per 4 kB at every build (1.2 s in the 13 builds of the
-    // 5 ns seed-3d bench deck on 2 threads, as long as on one)
+    // one block of consecutive rows per thread, joined in block order: the one-thread list
     const int nb = nthreads;
-    partner_blocks.resize(nb);
+    std::vector<std::vector<Partner>> part(nb);
     std::vector<size_t> off(nb + 1, 0);
 #pragma omp parallel for num_threads(nthreads) schedule(static, 1)
-    for (int b = 0; b < nb; b++) {
-      std::vector<Partner> &out = (b == 0) ? partners : partner_blocks[b];
-      out.clear();
-      rows((int) ((long) inum * b / nb), (int) ((long) inum * (b + 1) / nb), out);
-    }
-    off[1] = partners.size();
-    for (int b = 1; b < nb; b++) off[b + 1] = off[b] + partner_blocks[b].size();
+    for (int b = 0; b < nb; b++) rows((int) ((long) inum * b / nb), (int) ((long) inum * (b + 1) / nb), part[b]);
+    for (int b = 0; b < nb; b++) off[b + 1] = off[b] + part[b].size();
     partners.resize(off[nb]);
 #pragma omp parallel for num_threads(nthreads) schedule(static, 1)
-    for (int b = 1; b < nb; b++) {
-      std::copy(partner_blocks[b].begin(), partner_blocks[b].end(), partners.begin() + off[b]);
+    for (int b = 0; b < nb; b++) {
+      std::copy(part[b].begin(), part[b].end(), partners.begin() + off[b]);
       for (int ii = (int) ((long) inum * b / nb); ii < (int) ((long) inum * (b + 1) / nb); ii++) pstart[ii] += (int) off[b];
     }
   } else
@@ -1333,10 +1325,8 @@ double PairColdsprayTLSPH::memory_usage()
   const double gather = (double) (gown.capacity() + gstart.capacity() + gsplit.capacity() + gentry.capacity()) *
           sizeof(int) + (double) gowner.capacity() * sizeof(int) + (double) xbuf.capacity() * sizeof(double) +
       (double) (xidx.capacity() + xlist.capacity() + xown.capacity() + xbefore.capacity() + xafter.capacity() + pblock.capacity()) * sizeof(int);
-  double blocks = 0.0;
-  for (const auto &pb : partner_blocks) blocks += (double) pb.capacity() * sizeof(Partner);
   return 48.0 * nmax * sizeof(double) +
-      (double) partners.capacity() * sizeof(Partner) + blocks + 3.0 * shapeA.capacity() * sizeof(double) + gather;
+      (double) partners.capacity() * sizeof(Partner) + 3.0 * shapeA.capacity() * sizeof(double) + gather;
 }
 
 void *PairColdsprayTLSPH::extract(const char *name, int &dim)

@@ -85,7 +85,6 @@ class PairColdsprayTLSPH : public Pair {
     double R2, w, dw;    // |X|^2, kernel value and radial derivative at |X|
   };
   std::vector<Partner> partners;
-  std::vector<std::vector<Partner>> partner_blocks;    // threads: the partners of blocks 1.. while they are built
   std::vector<int> pstart;    // partners of ilist[ii]: [pstart[ii], pstart[ii+1])
   bigint partners_ncalls;     // neighbor->ncalls when the cache was built
   bool shape_dirty;           // B (inverse shape matrix) must be recomputed from the cache
