@@ -160,15 +160,23 @@ def setup_commands(study: DepositionStudy, table) -> list[str]:
         "atom_modify map array",
         "comm_modify vel yes",
         f"region box block 0 {L:.9g} 0 {W:.9g} {-cut:.9g} {2 * d_max:.9g}",
-        f"create_box {len(study.powders)} box",
+        # atom types: powder k is type k+1 while it flies and type P+k+1 once a splat (P powders),
+        # so the neighbour build drops splat-splat candidates by a type look-up (see below)
+        f"create_box {2 * len(study.powders)} box",
         # history (Mindlin tangential) for the contacts the DEM resolves itself; cut-off covers a
         # free particle touching the largest splat sphere
         f"pair_style granular {cut:.9g}",
     ]
+    n_p = len(study.powders)
     for k, p in enumerate(study.powders, start=1):
         m = study.materials[p.material]
-        lines.append(f"pair_coeff {k} {k} hertz/material {youngs(m):.6g} {DEM_RESTITUTION} "
-                     f"{m.poisson_ratio:.4g} tangential mindlin NULL 1.0 0.3 damping tsuji")
+        # the flying type and the splat type of one material, and the two together given as
+        # well (not mixed: mixing rounds differently from a pair given once)
+        for a, b in ((k, k), (n_p + k, n_p + k), (k, n_p + k)):
+            lines.append(f"pair_coeff {a} {b} hertz/material {youngs(m):.6g} {DEM_RESTITUTION} "
+                         f"{m.poisson_ratio:.4g} tangential mindlin NULL 1.0 0.3 damping tsuji")
+    # type pairs the neighbour build drops: flying-flying and splat-splat (see below)
+    same = [(a, b) for lo in (1, n_p + 1) for a in range(lo, lo + n_p) for b in range(a, lo + n_p)]
     lines += [
         # a wide skin (the largest diameter): a build over the splats is dear, and the lists
         # are rebuilt on a schedule (the runner's neigh_modify every N check no), not when a
@@ -178,10 +186,12 @@ def setup_commands(study: DepositionStudy, table) -> list[str]:
         "group coating empty",
         "group free empty",
         "group gone empty",
-        # splats never move: no coating-coating pairs; the jet is dilute (solid fraction ~1e-6)
+        # splats never move: no splat-splat pairs; the jet is dilute (solid fraction ~1e-6)
         # and the insertion stagger only orders arrivals: no free-free pairs either; particles
-        # that left (group gone, deleted in bulk later) have no pairs at all
-        "neigh_modify exclude group coating coating exclude group free free exclude group gone all",
+        # that left (group gone, deleted in bulk later) have no pairs at all. The first two by
+        # type: LAMMPS tests a type exclusion first, with one look-up, for every candidate pair
+        # of a build (nearly all splat-splat); a group exclusion tested each group's bits
+        "neigh_modify " + " ".join(f"exclude type {a} {b}" for a, b in same) + " exclude group gone all",
         "fix integrate free nve/sphere",
         f"fix substrate free wall/gran granular hertz/material {youngs(sub):.6g} {DEM_RESTITUTION} "
         f"{sub.poisson_ratio:.4g} tangential mindlin NULL 1.0 0.3 damping tsuji zplane 0.0 NULL",

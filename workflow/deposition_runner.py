@@ -297,7 +297,7 @@ class _Driver:
         loc[ids] = np.arange(nlocal)
         return {"id": ids, "loc": loc, "x": ex("x")[:nlocal], "v": ex("v")[:nlocal],
                 "omega": ex("omega")[:nlocal], "radius": ex("radius")[:nlocal],
-                "rmass": ex("rmass")[:nlocal], "f": ex("f")[:nlocal]}
+                "rmass": ex("rmass")[:nlocal], "f": ex("f")[:nlocal], "type": ex("type")[:nlocal]}
 
     # -- flight and impacts --------------------------------------------------------------------
     def _fly(self, batch: np.ndarray, until: int) -> None:
@@ -493,6 +493,7 @@ class _Driver:
             v[lb] = 0.0
             m["omega"][lb] = 0.0
             m["radius"][lb] = R
+            m["type"][lb] += len(self.s.powders)  # its splat type (deposition_deck.setup_commands)
             pb = pid[bond]
             r.fate[pb] = COATING
             self.in_lammps[pb] = True
