@@ -30,7 +30,7 @@ from .deposition_deck import (MAX_IMPACTS, SLOW_REBOUND, STEPS_PER_CHECK, Feed, 
                               setup_commands, splat_cap)
 from .outcome_table import largest_flattening
 from .runner import open_lammps
-from .splat_grid import SplatGrid
+from .splat_grid import SplatGrid, minimum_image
 
 # fates of a fed particle
 PENDING, FLYING, COATING, REBOUNDED, ERODED = 0, 1, 2, 3, 4
@@ -185,8 +185,7 @@ class _Driver:
                                        for j in [SUBSTRATE, *range(len(names))])
                                    for k, dk in zip(feed.material, feed.diameter)])
         self.decided = 0  # rebounds decided at once, see v_decided
-        self.in_lammps = np.zeros(n, dtype=bool)  # coating splats still in LAMMPS
-        # the same splats in cells, for the partner of a contact (reach: a free particle of the
+        # the coating splats still in LAMMPS, in cells, for the partner of a contact (reach: a free particle of the
         # largest diameter touching the largest splat sphere)
         self.grid = SplatGrid(study.substrate.length, study.substrate.width,
                               0.5 * float(feed.diameter.max()) + max_splat_radius(study, table))
@@ -318,7 +317,7 @@ class _Driver:
             # meet a splat not in its neighbour list: build at once (a set-up)
             pre |= bool(np.any(self.moved[flying] > self.move_margin))
             self.lmp.command(f"run {STEPS_PER_CHECK} pre {'yes' if pre else 'no'} post no")
-            self._count_builds(pre)
+            self._count_builds(pre, flying)
             pre = self._decide(flying)
             flying = flying[r.fate[flying] == FLYING]
 
@@ -343,18 +342,23 @@ class _Driver:
         self.lmp.command(f"neigh_modify delay 0 every {self.build_every} check no")
         return True
 
-    def _count_builds(self, setup: bool) -> None:
+    def _count_builds(self, setup: bool, flying) -> None:
         """Follow LAMMPS' neighbour builds of the last run (a set-up builds; then every
-        build_every steps): the runner's moves before a build are in that build."""
+        build_every steps): the runner's moves before a build are in that build. Only the
+        flying particles' moves are booked and read (_push, _fly)."""
         if setup:
             self.since_build = 0
             self.builds += 1
-            self.moved[:] = 0.0
+            self.moved[flying] = 0.0
         self.since_build += STEPS_PER_CHECK
         if self.since_build >= self.build_every:
             self.builds += self.since_build // self.build_every
             self.since_build %= self.build_every
-            self.moved[:] = 0.0
+            self.moved[flying] = 0.0
+
+    def _wrap(self, d):
+        """m, separations d reduced to their nearest periodic image (in place)."""
+        return minimum_image(d, self.s.substrate.length, self.s.substrate.width)
 
     def _push(self, loc, ids_of, dx) -> None:
         """Book the runner's move dx [m] (rows) of local atoms loc towards the next build."""
@@ -399,33 +403,34 @@ class _Driver:
         if recent and len(fl):
             # only the flying particles low enough to reach one of them (most fly far above)
             low = fl[x[fl, 2] - rad[fl] < float(np.max(x[recent, 2] + rad[recent]))]
-            dr = x[low][:, None, :] - x[recent][None, :, :]
-            dr[..., 0] -= self.s.substrate.length * np.round(dr[..., 0] / self.s.substrate.length)
-            dr[..., 1] -= self.s.substrate.width * np.round(dr[..., 1] / self.s.substrate.width)
+            dr = self._wrap(x[low][:, None, :] - x[recent][None, :, :])
             near = np.any(np.einsum("ijk,ijk->ij", dr, dr) < (rad[low][:, None] + rad[recent][None, :]) ** 2, axis=1)
             touched = np.union1d(touched, low[near])
         seen = set(wall.tolist())
         touched = [i for i in touched if i not in seen]
         if touched:
-            ids = m["id"]
-            L, W = self.s.substrate.length, self.s.substrate.width
-            for i in touched:
-                splats = m["loc"][self.grid.near(x[i]) + 1]  # local indices of the splats near i
-                dvec = x[i] - x[splats]
-                dvec[:, 0] -= L * np.round(dvec[:, 0] / L)
-                dvec[:, 1] -= W * np.round(dvec[:, 1] / W)
+            # the splats in the cells about each touched particle, all pairs at once; per
+            # particle the partner is the splat overlapped deepest (the first of equals)
+            near = [self.grid.near(x[i]) for i in touched]
+            counts = np.array([len(c) for c in near])
+            if counts.sum():
+                rows = np.repeat(np.arange(len(touched)), counts)
+                ti = np.asarray(touched)[rows]
+                splats = m["loc"][np.concatenate(near) + 1]  # local indices
+                dvec = self._wrap(x[ti] - x[splats])
                 dist = np.sqrt(np.einsum("ij,ij->i", dvec, dvec))
-                over = rad[i] + rad[splats] - dist
-                k = int(np.argmax(over)) if len(over) else -1
-                if k < 0 or over[k] <= 0.0:
-                    continue  # a force from a contact already resolved in the last steps
-                j = splats[k]
-                nrm = dvec[k] / dist[k]
-                hit_loc.append(i)
-                tgt.append(int(ids[j]) - 1)
-                normal.append(tuple(nrm))
-                overlap.append(float(over[k]))
-                base.append(float(x[j, 2] + rad[j] * nrm[2]))
+                over = rad[ti] + rad[splats] - dist
+                order = np.lexsort((-over, rows))  # by particle, deepest first (stable)
+                first = order[np.r_[True, rows[order][1:] != rows[order][:-1]]]
+                # a force without an overlap is from a contact resolved in the last steps
+                first = first[over[first] > 0.0]
+                nrm = dvec[first] / dist[first][:, None]
+                j = splats[first]
+                hit_loc += ti[first].tolist()
+                tgt += (m["id"][j] - 1).tolist()
+                normal += [tuple(v) for v in nrm]
+                overlap += over[first].tolist()
+                base += (x[j, 2] + rad[j] * nrm[:, 2]).tolist()
         if hit_loc:
             self._impacts(m, np.array(hit_loc), np.array(tgt), np.array(normal),
                           np.array(overlap), np.array(base))
@@ -496,7 +501,6 @@ class _Driver:
             m["type"][lb] += len(self.s.powders)  # its splat type (deposition_deck.setup_commands)
             pb = pid[bond]
             r.fate[pb] = COATING
-            self.in_lammps[pb] = True
             r.bond_target[pb] = tmat[bond]
             r.position[pb] = x[lb]
             self.grid.add(pb, x[lb])
@@ -516,7 +520,6 @@ class _Driver:
             splats = hit[(hit >= 0)]
             splats = splats[r.fate[splats] == COATING]
             r.fate[splats] = ERODED
-            self.in_lammps[splats] = False
             self.grid.remove(splats)
             delete += (splats + 1).tolist()
             self.run_.substrate_erosions += int(np.sum(hit == SUBSTRATE))
@@ -556,11 +559,8 @@ class _Driver:
         flying = np.flatnonzero(self.run_.fate[m["id"] - 1] == FLYING)
         if not len(flying):
             return
-        L, W = self.s.substrate.length, self.s.substrate.width
         for j, Rj in zip(splat_loc, R):
-            d = x[flying] - x[j]
-            d[:, 0] -= L * np.round(d[:, 0] / L)
-            d[:, 1] -= W * np.round(d[:, 1] / W)
+            d = self._wrap(x[flying] - x[j])
             dist = np.linalg.norm(d, axis=1)
             inside = dist < Rj + rad[flying]
             if np.any(inside):
@@ -581,9 +581,7 @@ class _Driver:
         # the coating's top, or two diameters from its last impact (it may land again on the way;
         # a particle glancing along the surface would otherwise take long to climb)
         hit = r.impacts[pid] > 0
-        d = x - np.where(hit[:, None], self.last_hit[pid], x)
-        d[:, 0] -= self.s.substrate.length * np.round(d[:, 0] / self.s.substrate.length)
-        d[:, 1] -= self.s.substrate.width * np.round(d[:, 1] / self.s.substrate.width)
+        d = self._wrap(x - np.where(hit[:, None], self.last_hit[pid], x))
         away = hit & (np.einsum("ij,ij->i", d, d) > (4.0 * rad) ** 2)
         above = (x[:, 2] - rad > self.top + 2.0 * rad) | away
         # a rebound that has flown the patch's length without landing again grazes along the
@@ -603,17 +601,16 @@ class _Driver:
     def _retire_buried(self) -> None:
         """Buried splats (see BURY_DEPTH) leave LAMMPS; the run's records keep them."""
         r, f = self.run_, self.f
-        if not self._may_retire or not np.any(self.in_lammps):
+        if not self._may_retire or not len(self.grid):
             return
         d_max = float(f.diameter.max())
         reach = 0.5 * d_max * self._xi_max + BURY_REACH * d_max
-        live = np.flatnonzero(self.in_lammps)
+        live = self.grid.ids()
         cover = self.hmap.lowest_near(r.position[live, 0], r.position[live, 1], reach)
         top = r.base[live] + r.cap_height[live]
         gone = live[cover >= top + BURY_DEPTH * d_max]
         if not len(gone):
             return
-        self.in_lammps[gone] = False
         self.grid.remove(gone)
         self.retired += len(gone)
         self._discard((gone + 1).tolist())
@@ -635,6 +632,7 @@ class _Driver:
             # set LAMMPS up before atoms are created: create_atoms right after delete_atoms
             # crashed (segmentation fault in the pinned wheel, reproduced in a spawned child)
             self.lmp.command("run 0 pre yes post no")
+            self.builds += 1
             self.n_gone = 0
 
 

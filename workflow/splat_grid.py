@@ -13,6 +13,14 @@ import math
 import numpy as np
 
 
+def minimum_image(d, length: float, width: float):
+    """Separations d [m] (last axis x, y, z) reduced to their nearest periodic image in x and y,
+    in place; returns d."""
+    d[..., 0] -= length * np.round(d[..., 0] / length)
+    d[..., 1] -= width * np.round(d[..., 1] / width)
+    return d
+
+
 class SplatGrid:
     """Cells of edge at least `reach` [m] (the largest centre distance at which a free particle
     and a splat touch), so every splat touching a point is in the 27 cells about it."""
@@ -56,6 +64,10 @@ class SplatGrid:
                     if s:
                         out.extend(s)
         return np.asarray(sorted(out), dtype=np.int64)
+
+    def ids(self) -> np.ndarray:
+        """Particle indices of the splats held, ascending."""
+        return np.sort(np.fromiter(self.where, dtype=np.int64, count=len(self.where)))
 
     def __len__(self) -> int:
         return len(self.where)
