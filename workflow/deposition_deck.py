@@ -29,6 +29,9 @@ MAX_IMPACTS = 3  # a particle not bonded after this many impacts is carried off 
 # a rebound slower than this fraction of the mean particle speed is carried off by the gas at
 # once (it would take long to clear the surface); it could not bond at such a speed either
 SLOW_REBOUND = 0.02
+# the neighbour cut-off of splat-splat type pairs, in largest diameters: those pairs are
+# excluded, the value only sizes the splat types' neighbour bins (setup_commands)
+SPLAT_PAIR_CUT = 0.05
 
 
 @dataclass
@@ -168,20 +171,36 @@ def setup_commands(study: DepositionStudy, table) -> list[str]:
         f"pair_style granular {cut:.9g}",
     ]
     n_p = len(study.powders)
+    # Neighbour style multi, each atom type a collection binned by its own cut-off: splat-splat
+    # pairs are excluded (below), so the splat types get a cut-off far below any contact
+    # distance (SPLAT_PAIR_CUT) and a splat's own search in a build covers few small bins;
+    # flying-splat pairs keep the global cut-off (mixed pairs take the larger of the two
+    # types' cut-offs, so the flying types state it). With one bin size for all (style bin)
+    # each splat met every splat within the full cut-off plus skin, and the build was 2/3 of
+    # LAMMPS' time at 60 000 particles
+    splat_cut = SPLAT_PAIR_CUT * d_max
     for k, p in enumerate(study.powders, start=1):
         m = study.materials[p.material]
         # the flying type and the splat type of one material, and the two together given as
         # well (not mixed: mixing rounds differently from a pair given once)
-        for a, b in ((k, k), (n_p + k, n_p + k), (k, n_p + k)):
+        for a, b, c in ((k, k, f" cutoff {cut:.9g}"), (n_p + k, n_p + k, f" cutoff {splat_cut:.9g}"),
+                        (k, n_p + k, "")):
             lines.append(f"pair_coeff {a} {b} hertz/material {youngs(m):.6g} {DEM_RESTITUTION} "
-                         f"{m.poisson_ratio:.4g} tangential mindlin NULL 1.0 0.3 damping tsuji")
+                         f"{m.poisson_ratio:.4g} tangential mindlin NULL 1.0 0.3 damping tsuji{c}")
+    # splats of two materials: excluded, so never computed; stated only for their cut-off
+    m = study.materials[study.powders[0].material]
+    for a in range(n_p + 1, 2 * n_p + 1):
+        for b in range(a + 1, 2 * n_p + 1):
+            lines.append(f"pair_coeff {a} {b} hertz/material {youngs(m):.6g} {DEM_RESTITUTION} "
+                         f"{m.poisson_ratio:.4g} tangential mindlin NULL 1.0 0.3 damping tsuji "
+                         f"cutoff {splat_cut:.9g}")
     # type pairs the neighbour build drops: flying-flying and splat-splat (see below)
     same = [(a, b) for lo in (1, n_p + 1) for a in range(lo, lo + n_p) for b in range(a, lo + n_p)]
     lines += [
         # a wide skin (the largest diameter): a build over the splats is dear, and the lists
         # are rebuilt on a schedule (the runner's neigh_modify every N check no), not when a
         # new splat is moved to its cap sphere
-        f"neighbor {neighbour_skin(study):.6g} bin",
+        f"neighbor {neighbour_skin(study):.6g} multi",
         "neigh_modify delay 0 every 1 check yes",
         "group coating empty",
         "group free empty",
