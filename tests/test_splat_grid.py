@@ -4,7 +4,7 @@ point is among those it returns, across the periodic sides, and removed splats a
 Units: m."""
 import numpy as np
 
-from coldspray.workflow.splat_grid import SplatGrid
+from coldspray.workflow.splat_grid import SplatGrid, minimum_image
 
 
 def test_near_holds_every_splat_within_reach_across_the_periodic_sides():
@@ -26,5 +26,20 @@ def test_near_holds_every_splat_within_reach_across_the_periodic_sides():
         assert within <= got
         assert not got & set(gone.tolist())
     assert len(g) == len(alive)
+    assert g.ids().tolist() == alive.tolist()  # the splats held, ascending
     # the cells are a small part of the patch: a look-up returns a few per cent of the splats
     assert len(g.near(pos[1])) < 0.15 * len(alive)
+
+
+def test_minimum_image_is_the_nearest_periodic_copy():
+    # brute force over the 9 images in x and y: the reduced separation is the shortest one, and
+    # z (open) is untouched
+    rng = np.random.default_rng(5)
+    L, W = 400e-6, 300e-6
+    d = rng.uniform(-1.2e-3, 1.2e-3, (500, 3))
+    got = minimum_image(d.copy(), L, W)
+    shifts = np.array([(i * L, j * W, 0.0) for i in range(-4, 5) for j in range(-5, 6)])
+    best = np.min(np.linalg.norm(d[:, None, :] + shifts[None], axis=2), axis=1)
+    assert np.allclose(np.linalg.norm(got, axis=1), best, rtol=1e-12)
+    assert np.array_equal(got[:, 2], d[:, 2])
+    assert np.all(np.abs(got[:, 0]) <= 0.5 * L * (1 + 1e-12)) and np.all(np.abs(got[:, 1]) <= 0.5 * W * (1 + 1e-12))

@@ -7,7 +7,8 @@ directions (their true speeds are kept here), and finds their contacts with the 
 is one its contact force acts on. Every STEPS_PER_CHECK steps the runner reads the new impacts
 and lets the outcome table decide:
 - bond: the particle becomes a splat (workflow/deposition_deck.splat_cap) on the contact plane,
-  v = 0, moved to group `coating` (not integrated, no coating-coating pairs);
+  v = 0, moved to group `coating` (not integrated) and to its material's splat atom type
+  (no splat-splat pairs);
 - rebound: normal velocity reversed and scaled by the table's restitution, the particle put back
   to touching; it flies on and may land again (a new impact), and leaves when it is above
   the coating by its own diameter and moving up (or after MAX_IMPACTS impacts);
