@@ -19,10 +19,13 @@ demo: $(STAMP)
 	$(BIN)/coldspray report results/seed-2d
 	@$(BIN)/python tools/demo_summary.py results/seed-2d
 
-# everything: lint, then every test (LAMMPS, plugin, MPI and slow ones too); the CI command
+# everything: lint, then every test (LAMMPS, plugin, MPI and slow ones too); the CI command.
+# -n auto: one pytest-xdist worker per core the process may use (2 here, more on a bigger CI
+# machine; PYTEST_XDIST_AUTO_NUM_WORKERS=N overrides); worksteal: an idle worker takes queued tests
+# from the other (tests/conftest.py puts the `slow` ones first); --durations=25 lists the slowest.
 test: $(STAMP)
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto --dist worksteal --durations=25
 
 # no LAMMPS run, no plugin build, no MPI: under a minute
 test-fast: $(STAMP)

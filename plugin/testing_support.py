@@ -3,6 +3,7 @@
 CMake (once, into plugin/build unless COLDSPRAY_PLUGIN_BUILD is set) and start LAMMPS from the
 pinned wheel with libmpi preloaded."""
 import ctypes
+import fcntl
 import glob
 import os
 import subprocess
@@ -13,17 +14,21 @@ BUILD = os.environ.get("COLDSPRAY_PLUGIN_BUILD", os.path.join(HERE, "build"))
 
 
 def build_plugin():
-    """Return (plugin .so path, material shim .so path); configure+build if missing."""
+    """Return (plugin .so path, material shim .so path); configure+build if missing.
+    Several processes (pytest-xdist workers) may call this at once: an exclusive lock on a file
+    in BUILD makes one of them build while the others wait, and none sees a half-linked .so."""
     so = os.path.join(BUILD, "coldsprayplugin.so")
     shim = os.path.join(BUILD, "libcoldspray_materials.so")
     srcs = glob.glob(os.path.join(HERE, "src", "*")) + [os.path.join(HERE, "CMakeLists.txt")]
     newest = max(os.path.getmtime(p) for p in srcs)
-    if not (os.path.exists(so) and os.path.exists(shim)
-            and os.path.getmtime(so) >= newest and os.path.getmtime(shim) >= newest):
-        os.makedirs(BUILD, exist_ok=True)
-        subprocess.run(["cmake", "-S", HERE, "-B", BUILD, f"-DPython_EXECUTABLE={sys.executable}"],
-                       check=True, stdout=subprocess.DEVNULL)
-        subprocess.run(["cmake", "--build", BUILD, "-j2"], check=True, stdout=subprocess.DEVNULL)
+    os.makedirs(BUILD, exist_ok=True)
+    with open(os.path.join(BUILD, ".build.lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes
+        if not (os.path.exists(so) and os.path.exists(shim)
+                and os.path.getmtime(so) >= newest and os.path.getmtime(shim) >= newest):
+            subprocess.run(["cmake", "-S", HERE, "-B", BUILD, f"-DPython_EXECUTABLE={sys.executable}"],
+                           check=True, stdout=subprocess.DEVNULL)
+            subprocess.run(["cmake", "--build", BUILD, "-j2"], check=True, stdout=subprocess.DEVNULL)
     return so, shim
 
 

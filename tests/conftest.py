@@ -155,3 +155,7 @@ def pytest_collection_modifyitems(config, items):
     if unmarked:
         raise pytest.UsageError("tests that run LAMMPS through a fixture need @pytest.mark.lammps: "
                                 + ", ".join(unmarked))
+    # The `slow` tests first (stable sort: otherwise in file order). Under pytest-xdist's worksteal
+    # schedule (`make test`) a worker starts on them at once while the other takes the short
+    # tests, instead of the last minutes waiting on a long test that started last.
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)

@@ -132,6 +132,7 @@ def test_lmp_finds_the_plugin_through_the_entry_point(tmp_path):
     assert "coldspray: reached end time" in log and "Loaded 1 plugins from" in log
 
 
+@pytest.mark.slow
 def test_shipped_seed_2d_runs_to_the_end_at_1100_ms(tmp_path):
     """The default study at its fastest impact, as `make demo` runs it: to 50 ns, energy closed
     within 1 %, every particle accounted for, and nothing left flying in the substrate (on the

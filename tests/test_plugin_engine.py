@@ -215,6 +215,7 @@ def test_seed_layout_3d_energy_closure_to_50ns(v0):
     assert abs(e1 / e0 - 1.0) < 0.01
 
 
+@pytest.mark.slow
 def test_seed_layout_3d_8_per_diameter_1100ms_viscous_hourglass_stays_bounded():
     # 8 particles per diameter at 1100 m/s: after ~20 reference updates the viscous hourglass
     # rate dt * sum c_ij / m of compressed Al reached 1.4 and the damping flipped the hourglass
