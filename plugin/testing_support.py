@@ -147,17 +147,21 @@ def min_interbody_distance(lmp):
 
 
 HG_LATTICE_EP_COLUMN = 7  # plastic strain column of fix coldspray/integrate's state (coldspray_state.h ST_EP)
+# further state columns (coldspray_state.h): plastic strain rate [1/s], JC damage, temperature [K]
+STATE_COLUMN = {"epdot": 8, "damage": 9, "temperature": 19}
 
 
 def hourglass_lattice_force(field, frame="reference", bx="sm", nx=16, l0=1.0e-6, displacement=None,
-                            hg=0.0, plastic_strain=0.01):
+                            hg=0.0, plastic_strain=0.01, state=None, **deck):
     """hourglass-lattice-2d.lammps with v = vest = field(X) [m/s] (X: (n, 2) lattice positions [m]),
     positions X + displacement(X) [m] if given, elastic-pair spring hg, and `plastic_strain` in every
     particle (above 1e-3 every pair is a plastic pair of the dissipative control). Returns lattice
     positions [m], velocities [m/s], the force of one set-up force call [N per m of thickness],
-    which is the hourglass force alone (no stress yet, no contact), and the masses [kg/m]."""
+    which is the hourglass force alone (no stress yet, no contact), and the masses [kg/m].
+    `state` maps STATE_COLUMN names to a value or a function of X (per particle); `deck` sets
+    further deck variables (hgdm, hgst, jc)."""
     import numpy as np
-    lmp = load_deck("hourglass-lattice-2d.lammps", hgfr=frame, bx=bx, nx=nx, l0=l0, hg=hg)
+    lmp = load_deck("hourglass-lattice-2d.lammps", hgfr=frame, bx=bx, nx=nx, l0=l0, hg=hg, **deck)
     n = lmp.extract_global("nlocal")
     tag = np.array(lmp.numpy.extract_atom("id")[:n])
     x = np.array(lmp.numpy.extract_atom("x")[:n, :2])
@@ -167,9 +171,13 @@ def hourglass_lattice_force(field, frame="reference", bx="sm", nx=16, l0=1.0e-6,
     vest[:n, :2] = vel  # the control's sign test also reads the full-step estimate
     if displacement is not None:
         lmp.numpy.extract_atom("x")[:n, :2] += displacement(x)  # x0 keeps the lattice
-    state = lmp.extract_fix("integ", 1, 2)
+    st = lmp.extract_fix("integ", 1, 2)
+    extra = {STATE_COLUMN[k]: (val(x) if callable(val) else np.full(n, float(val)))
+             for k, val in (state or {}).items()}
     for i in range(n):
-        state[i][HG_LATTICE_EP_COLUMN] = plastic_strain
+        st[i][HG_LATTICE_EP_COLUMN] = plastic_strain
+        for col, vals in extra.items():
+            st[i][col] = vals[i]
     lmp.command("run 0 post no")
     # the set-up of `run` may re-sort the atoms: back to the order of x by tag
     order = np.argsort(np.array(lmp.numpy.extract_atom("id")[:n]))[np.argsort(np.argsort(tag))]

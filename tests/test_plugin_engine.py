@@ -569,3 +569,10 @@ def test_reference_trigger_options_refuse_bad_values():
     assert_refused(["pair_style coldspray/tlsph refbodies some"], "refbodies some is not allowed")
     assert_refused(["pair_style coldspray/tlsph hgframe lab"], "hgframe lab is not allowed")
     assert_refused(["pair_style coldspray/tlsph hgflow -1"], "hgflow -1 is not allowed")
+
+
+def test_hourglass_damage_and_stiffness_options_refuse_bad_values():
+    assert_refused(["pair_style coldspray/tlsph hgdamage mean"],
+                   "hgdamage mean is not allowed; allowed: product .default., max, failed")
+    assert_refused(["pair_style coldspray/tlsph hgstiffness plastic"],
+                   "hgstiffness plastic is not allowed; allowed: elastic .default., tangent")

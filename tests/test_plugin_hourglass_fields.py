@@ -138,3 +138,66 @@ def test_elastic_pair_spring_takes_the_midpoint_of_the_pair_too():
     inner = rows_in(x) > 3.0
     assert np.abs(f_q[inner]).max() < 1e-9 * scale
     assert np.abs(f_q[~inner]).max() > 1e-5 * scale
+
+
+def lattice_force(**kw):
+    """Hourglass force [N/m] of the odd-even mode, all pairs plastic, in the order of the lattice."""
+    _, v, f, _ = ts.hourglass_lattice_force(odd_even, "reference", nx=NX, l0=L0, **kw)
+    return v, f
+
+
+@pytest.mark.parametrize("mode, factor", [("product", 0.25), ("max", 0.5), ("failed", 1.0)])
+def test_hourglass_damage_factor_of_a_pair(mode, factor):
+    """hgdamage: D = 0.5 in every particle scales each pair's hourglass force by
+    (1 - D_i)(1 - D_j) = 0.25 (product, the default), 1 - max(D_i, D_j) = 0.5 (max) or not at all
+    until an end fails (failed, as the stress, which the plugin keeps whole up to D = 1)."""
+    _, f0 = lattice_force(hgdm=mode)
+    _, fd = lattice_force(hgdm=mode, state={"damage": 0.5})
+    assert np.abs(f0).max() > 0.0
+    np.testing.assert_allclose(fd, factor * f0, rtol=1e-12, atol=1e-12 * np.abs(f0).max())
+
+
+@pytest.mark.parametrize("mode", ["product", "max", "failed"])
+def test_failed_pairs_get_no_hourglass_force(mode):
+    """Left half of the lattice failed (D = 1): a pair with a failed end gets no hourglass force
+    in every hgdamage mode, so the particles whose partners (support 2.01 spacings) all lie in the
+    failed half get none at all, and those whose partners all lie in the intact half get the force
+    of the undamaged lattice."""
+    half = 0.5 * NX * L0
+    x, _, f0, _ = ts.hourglass_lattice_force(odd_even, "reference", nx=NX, l0=L0, hgdm=mode)
+    _, _, fd, _ = ts.hourglass_lattice_force(odd_even, "reference", nx=NX, l0=L0, hgdm=mode,
+                                             state={"damage": lambda X: (X[:, 0] < half).astype(float)})
+    deep_failed = x[:, 0] < half - 2.1 * L0
+    deep_intact = x[:, 0] > half + 2.1 * L0
+    scale = np.abs(f0).max()
+    assert deep_failed.sum() > 0 and deep_intact.sum() > 0
+    assert np.linalg.norm(f0[deep_failed], axis=1).min() > 0.2 * scale  # it acts there without damage
+    assert np.abs(fd[deep_failed]).max() == 0.0
+    np.testing.assert_allclose(fd[deep_intact], f0[deep_intact], rtol=1e-12, atol=1e-12 * scale)
+
+
+# Ti6Al4V JC strength (lammps_inputs/materials.toml, seed Table 1), SI
+JC = dict(A=862e6, B=331e6, n=0.34, C=0.014, epdot0=1.0, m=0.8, Ttrans=298.0, Tmelt=1878.0)
+E, NU = 114.4e9, 0.3  # the deck's elastic constants [Pa], [-]
+
+
+@pytest.mark.parametrize("ep, epdot, T", [(0.05, 1e6, 298.0), (0.5, 1e7, 900.0)])
+def test_tangent_hourglass_stiffness_scales_yielding_pairs(ep, epdot, T):
+    """hgstiffness tangent: in a particle that yields (plastic strain rate > 0) the dissipative
+    coefficient is scaled by sqrt(G_ep / G), G_ep = G H / (3G + H), H the JC hardening slope
+    B n ep^(n-1) (1 + C ln(epdot/epdot0)) (1 - T*^m); a particle that does not yield (rate 0,
+    elastic unloading) keeps the elastic damping."""
+    jc = '"' + " ".join(f"{k} {v!r}" for k, v in JC.items()) + '"'
+    state = {"epdot": epdot, "temperature": T}
+    _, f_el = lattice_force(plastic_strain=ep, state=state, jc=jc)
+    _, f_tan = lattice_force(plastic_strain=ep, state=state, jc=jc, hgst="tangent")
+    _, f_rest = lattice_force(plastic_strain=ep, state={"epdot": 0.0, "temperature": T}, jc=jc,
+                              hgst="tangent")
+    G = E / (2.0 * (1.0 + NU))
+    Ts = (T - JC["Ttrans"]) / (JC["Tmelt"] - JC["Ttrans"])
+    H = (JC["B"] * JC["n"] * ep ** (JC["n"] - 1.0) * (1.0 + JC["C"] * np.log(epdot / JC["epdot0"]))
+         * (1.0 - Ts ** JC["m"] if Ts > 0 else 1.0))
+    ratio = np.sqrt(H / (3.0 * G + H))
+    assert 0.01 < ratio < 0.2
+    np.testing.assert_allclose(f_tan, ratio * f_el, rtol=1e-10, atol=1e-12 * np.abs(f_el).max())
+    np.testing.assert_allclose(f_rest, f_el, rtol=1e-12, atol=1e-12 * np.abs(f_el).max())

@@ -79,6 +79,8 @@ class Numerics:
     hourglass_viscous: float = 1.0  # coefficient of the dissipative viscous hourglass control, x rho c
     hourglass_flow: float = 0.0  # plastic pairs' hourglass traction saturates at it x the flow stress (0 = off)
     hourglass_frame: str = "reference"  # plastic pairs' rate error: "reference" (Fdot X - v) or "current" (L x - v)
+    hourglass_damage: str = "product"  # pair's damage factor of the hourglass control: "product", "max" or "failed"
+    hourglass_stiffness: str = "elastic"  # plastic pairs' damping on rho c ("elastic") or on sqrt(rho G_ep) ("tangent")
     viscous_heating: bool = False  # artificial-viscosity work heats the particles
     friction_heating: bool = True  # friction work heats the two particles in contact, half each
     heat_conduction: bool = False  # Fourier conduction inside each body (materials' thermal_conductivity)
@@ -267,6 +269,14 @@ NUMERICS_FIELDS = {
                              "(Fdot X - v) or in the current frame (L x - v), each the mean of the "
                              "pair's two ends (the midpoint prediction, exact for a quadratic "
                              "velocity field); coldspray engine"),
+    "hourglass_damage": Field("str", default="product", choices=("product", "max", "failed"),
+                              help="damage factor of a pair's hourglass control: (1 - D_i)(1 - D_j), "
+                              "1 - max(D_i, D_j), or 1 until an end fails (D = 1) as the stress; "
+                              "coldspray engine"),
+    "hourglass_stiffness": Field("str", default="elastic", choices=("elastic", "tangent"),
+                                 help="dissipative hourglass damping of plastic pairs on the elastic wave "
+                                 "speed, or scaled by sqrt(G_ep / G) of yielding particles (JC hardening "
+                                 "slope); coldspray engine"),
     "viscous_heating": Field("bool", default=False, help="coldspray engine"),
     "friction_heating": Field("bool", default=True, help="coldspray engine"),
     "heat_conduction": Field("bool", default=False,

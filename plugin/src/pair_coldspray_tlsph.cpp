@@ -78,16 +78,17 @@ static inline double error_along(const double *T, const double *X, const double 
 
 PairColdsprayTLSPH::PairColdsprayTLSPH(LAMMPS *lmp) :
     Pair(lmp), refupdate_strain(0.0), cfl_visc(1.2), update_pending(0), nmax(0), Fdef(nullptr), Mfor(nullptr),
-    Bmat(nullptr), Fdot(nullptr), Lcur(nullptr), valid(nullptr), hgrate(nullptr), qmises(nullptr), dtcfl(BIG), maxrad(0.0), maxrad0(0.0), support_growth(1.0), comm_mode(0), fixint(nullptr),
+    Bmat(nullptr), Fdot(nullptr), Lcur(nullptr), valid(nullptr), hgrate(nullptr), qmises(nullptr), hgstiff(nullptr), dtcfl(BIG), maxrad(0.0), maxrad0(0.0), support_growth(1.0), comm_mode(0), fixint(nullptr),
     nupdates(0), partners_ncalls(-1), shape_dirty(true), hg_viscous(2), visc_pairwise(0), visc_heat(0),
-    friction_heat(1), hg_current(0), hg_flow(0.0), ref_stretch(0), ref_per_body(0), maxmol(0), nthreads(1),
+    friction_heat(1), hg_current(0), hg_flow(0.0), hg_damage(0), hg_tangent(0), ref_stretch(0), ref_per_body(0), maxmol(0), nthreads(1),
     gather_dirty(true), tcond(nullptr), nmax_cond(0)
 {
   single_enable = 0;
   restartinfo = 0;
   no_virial_fdotr_compute = 1;
-  comm_forward = 41;    // F (9), P B^T (9), damage, valid, hgrate, Fdot (9), plastic strain, L (9), von Mises
-                        // (the last 10 only with hgframe current / hgflow: see pack_forward_comm)
+  comm_forward = 42;    // F (9), P B^T (9), damage, valid, hgrate, Fdot (9), plastic strain, L (9), von Mises,
+                        // sqrt(G_ep / G) (the last 11 only with hgframe current / hgflow / hgstiffness tangent:
+                        // see pack_forward_comm)
 }
 
 PairColdsprayTLSPH::~PairColdsprayTLSPH()
@@ -100,6 +101,7 @@ PairColdsprayTLSPH::~PairColdsprayTLSPH()
   memory->destroy(valid);
   memory->destroy(hgrate);
   memory->destroy(qmises);
+  memory->destroy(hgstiff);
   memory->destroy(tcond);
   if (allocated) {
     memory->destroy(setflag);
@@ -156,6 +158,19 @@ void PairColdsprayTLSPH::settings(int narg, char **arg)
       if (hg_flow < 0.0) error->all(FLERR, "pair_style coldspray/tlsph: hgflow {} is not allowed; allowed: >= 0 "
                                     "(0 = off)", hg_flow);
       iarg += 2;
+    } else if (strcmp(arg[iarg], "hgdamage") == 0 && iarg + 1 < narg) {
+      if (strcmp(arg[iarg + 1], "product") == 0) hg_damage = 0;
+      else if (strcmp(arg[iarg + 1], "max") == 0) hg_damage = 1;
+      else if (strcmp(arg[iarg + 1], "failed") == 0) hg_damage = 2;
+      else error->all(FLERR, "pair_style coldspray/tlsph: hgdamage {} is not allowed; allowed: product "
+                      "(default), max, failed", arg[iarg + 1]);
+      iarg += 2;
+    } else if (strcmp(arg[iarg], "hgstiffness") == 0 && iarg + 1 < narg) {
+      if (strcmp(arg[iarg + 1], "elastic") == 0) hg_tangent = 0;
+      else if (strcmp(arg[iarg + 1], "tangent") == 0) hg_tangent = 1;
+      else error->all(FLERR, "pair_style coldspray/tlsph: hgstiffness {} is not allowed; allowed: elastic "
+                      "(default), tangent", arg[iarg + 1]);
+      iarg += 2;
     } else if (strcmp(arg[iarg], "viscosity") == 0 && iarg + 1 < narg) {
       if (strcmp(arg[iarg + 1], "volumetric") == 0) visc_pairwise = 0;
       else if (strcmp(arg[iarg + 1], "pairwise") == 0) visc_pairwise = 1;
@@ -182,7 +197,7 @@ void PairColdsprayTLSPH::settings(int narg, char **arg)
       error->all(FLERR, "pair_style coldspray/tlsph: unknown keyword {} (or it lacks its value); accepted: "
                  "refupdate <strain>, refmeasure gradient|stretch, refbodies all|each, viscosity volumetric|pairwise, "
                  "hgplastic dissipative|capped|elastic, hgframe reference|current, hgflow <f>, "
-                 "vischeat yes|no, frictionheat yes|no, supportgrowth <f>, cflvisc <factor>", arg[iarg]);
+                 "hgdamage product|max|failed, hgstiffness elastic|tangent, vischeat yes|no, frictionheat yes|no, supportgrowth <f>, cflvisc <factor>", arg[iarg]);
   }
   if (refupdate_strain < 0.0) error->all(FLERR, "pair_style coldspray/tlsph: refupdate must be >= 0");
 }
@@ -328,6 +343,23 @@ double PairColdsprayTLSPH::init_one(int i, int j)
   return 2.0 * std::max(maxrad, support_growth * maxrad0);
 }
 
+// sqrt(G_ep / G) of a particle that yielded in its last step (ST_EPDOT > 0), 1 otherwise:
+// G_ep = G H / (3G + H) the elastic-plastic shear modulus of continued loading, H = d sigma_y /
+// d ep the JC strain-hardening slope at the particle's rate and temperature (>= 0; a thermally
+// softening particle is not given a negative stiffness). Rate hardening is left out: its tangent
+// depends on the time step.
+double PairColdsprayTLSPH::tangent_shear_ratio(const Material &M, const double *st) const
+{
+  if (!M.jc || st[ST_EPDOT] <= 0.0 || st[ST_DAMAGE] >= 1.0) return 1.0;
+  const double ep = st[ST_EP];
+  if (ep <= 0.0 || M.B <= 0.0) return 1.0;
+  JCStrength jp{M.A, M.B, M.n, M.C, M.epdot0, M.m, M.Ttrans, M.Tmelt};
+  const double ratio = (M.epdot0 > 0.0) ? st[ST_EPDOT] / M.epdot0 : 1.0;
+  const double rate = (ratio > 1.0) ? 1.0 + M.C * std::log(ratio) : 1.0;
+  const double H = std::max(0.0, M.B * M.n * std::pow(ep, M.n - 1.0) * rate * jc_thermal_factor(jp, st[ST_TEMP]));
+  return sqrt(H / (3.0 * M.G + H));
+}
+
 // Damping constant c_ij [N s/m] of the viscous hourglass control of a pair (before the intact
 // factor and the damper limit): alpha rho c V_i V_j W(R) / R, with pair means of alpha, rho, c.
 // One definition for the force and for the rate bound hgrate, so the bound matches the force.
@@ -353,7 +385,9 @@ void PairColdsprayTLSPH::grow_work()
   memory->destroy(valid);
   memory->destroy(hgrate);
   memory->destroy(qmises);
+  memory->destroy(hgstiff);
   memory->create(valid, nmax, "coldspray/tlsph:valid");
+  memory->create(hgstiff, nmax, "coldspray/tlsph:hgstiff");
   memory->create(hgrate, nmax, "coldspray/tlsph:hgrate");
   memory->create(qmises, nmax, "coldspray/tlsph:qmises");
   memory->create(Fdef, nmax, 9, "coldspray/tlsph:F");
@@ -781,6 +815,7 @@ void PairColdsprayTLSPH::constitutive_update(double **state, bool advance)
     if (!M.set) {
       t_zero(Mfor[i]);
       qmises[i] = 0.0;
+      hgstiff[i] = 1.0;
       continue;
     }
     const double *F = Fdef[i];
@@ -790,6 +825,7 @@ void PairColdsprayTLSPH::constitutive_update(double **state, bool advance)
     if (isolated) {
       t_zero(Mfor[i]);
       qmises[i] = 0.0;
+      hgstiff[i] = 1.0;
       continue;
     }
     const double Vcur = vfrac[i] * detF;
@@ -924,6 +960,7 @@ void PairColdsprayTLSPH::constitutive_update(double **state, bool advance)
     }
 
     qmises[i] = sqrt(1.5 * t_ddot(s_new, s_new));
+    hgstiff[i] = hg_tangent ? tangent_shear_ratio(M, st) : 1.0;
     // first Piola-Kirchhoff P = J sigma F^-T, and M = P B^T used by the pair force
     double sig[9], P[9];
     for (int k = 0; k < 9; k++) sig[k] = s_new[k] - ((k % 4 == 0) ? p + qv : 0.0);
@@ -1009,7 +1046,9 @@ void PairColdsprayTLSPH::force_pass(double **state, bool advance)
       if (hg_on && valid[i] != 0.0 && valid[j] != 0.0) {
         // failed particles get no hourglass stiffness, as they carry no deviatoric stress;
         // without this, 1100 m/s impacts with damage went unstable at the stock CFL step
-        const double intact = (1.0 - damage[i]) * (1.0 - damage[j]);
+        const double intact = hg_damage == 0 ? (1.0 - damage[i]) * (1.0 - damage[j])
+            : hg_damage == 1 ? 1.0 - std::max(damage[i], damage[j])
+            : (damage[i] < 1.0 && damage[j] < 1.0) ? 1.0 : 0.0;
         double coef;
         if (hg_viscous == 2 && std::max(plastic[i], plastic[j]) > HG_PLASTIC_STRAIN) {
           // Plastic pairs, dissipative: a viscous stress alpha_v rho c on the rate of the pair's
@@ -1026,6 +1065,10 @@ void PairColdsprayTLSPH::force_pass(double **state, bool advance)
           const double ri = hg_current ? error_along(Lcur[i], xij, vij, xij) : error_along(Fdot[i], X, vij, xij);
           const double rj = hg_current ? error_along(Lcur[j], xij, vij, xij) : error_along(Fdot[j], X, vij, xij);
           coef = -0.5 * intact * viscous_hg_coefficient(i, j, P, false) * (ri + rj) / (r * r);
+          // Tangent stiffness: in a yielding particle an hourglass mode is resisted by the
+          // elastic-plastic shear modulus G_ep = G H / (3G + H), not by G, so its critical damping
+          // scales with sqrt(rho G_ep), not with rho c: the wave speed is scaled by sqrt(G_ep / G).
+          if (hg_tangent) coef *= 0.5 * (hgstiff[i] + hgstiff[j]);
           if (hg_flow > 0.0) {
             // Flow-stress bound: the pair's hourglass traction tau = hgv rho c (error rate) [Pa]
             // saturates at qc = hgflow x (mean von Mises stress of the pair), as the material's own
@@ -1289,6 +1332,7 @@ int PairColdsprayTLSPH::pack_forward_comm(int n, int *list, double *buf, int, in
       if (hg_current)
         for (int k = 0; k < 9; k++) buf[m++] = Lcur[j][k];
       if (hg_flow > 0.0) buf[m++] = qmises[j];
+      if (hg_tangent) buf[m++] = hgstiff[j];
     }
   }
   return m;
@@ -1315,6 +1359,7 @@ void PairColdsprayTLSPH::unpack_forward_comm(int n, int first, double *buf)
       if (hg_current)
         for (int k = 0; k < 9; k++) Lcur[i][k] = buf[m++];
       if (hg_flow > 0.0) qmises[i] = buf[m++];
+      if (hg_tangent) hgstiff[i] = buf[m++];
     }
   }
 }
@@ -1325,7 +1370,7 @@ double PairColdsprayTLSPH::memory_usage()
   const double gather = (double) (gown.capacity() + gstart.capacity() + gsplit.capacity() + gentry.capacity()) *
           sizeof(int) + (double) gowner.capacity() * sizeof(int) + (double) xbuf.capacity() * sizeof(double) +
       (double) (xidx.capacity() + xlist.capacity() + xown.capacity() + xbefore.capacity() + xafter.capacity() + pblock.capacity()) * sizeof(int);
-  return 48.0 * nmax * sizeof(double) +
+  return 49.0 * nmax * sizeof(double) +
       (double) partners.capacity() * sizeof(Partner) + 3.0 * shapeA.capacity() * sizeof(double) + gather;
 }
 

@@ -68,6 +68,7 @@ class PairColdsprayTLSPH : public Pair {
   double *valid;              // 1: supported particle with a usable F; 0: detached (ghosts too)
   double *hgrate;             // viscous hourglass damping rate bound [1/s] (ghosts too)
   double *qmises;             // von Mises stress of the step [Pa] (ghosts too): flow-stress bound of hgflow
+  double *hgstiff;            // sqrt(G_ep / G) of a yielding particle, 1 otherwise (ghosts too): hgstiffness tangent
   double dtcfl, maxrad;
   double maxrad0;             // largest kernel support radius at the first run [m]
   double support_growth;      // cap on support growth at reference updates, x maxrad0 (1: fixed)
@@ -97,6 +98,9 @@ class PairColdsprayTLSPH : public Pair {
                               // 0: (Fdot X_ij - v_ij) against the reference (holds L (F X - x) too)
   double hg_flow;             // > 0: plastic pairs' hourglass traction saturates at hg_flow x (pair's von Mises
                               // stress), tau_eff = tau qc / (qc + tau); 0: off (linear viscous)
+  int hg_damage;              // pair's damage factor of the hourglass control: 0 product (1 - D_i)(1 - D_j),
+                              // 1 max 1 - max(D_i, D_j), 2 failed (1 unless an end has failed, as the stress)
+  int hg_tangent;             // 1: plastic pairs' dissipative coefficient x mean sqrt(G_ep / G) of the two ends
   int ref_stretch;            // reference-update measure: 1 principal stretch of U (F = R U), 0 |F - I|
   int ref_per_body;           // 1: update only the bodies (molecule IDs) past the threshold; 0: all
   tagint maxmol;              // largest molecule ID
@@ -138,6 +142,7 @@ class PairColdsprayTLSPH : public Pair {
   void allocate();
   void build_partners();
   double viscous_hg_coefficient(int i, int j, const Partner &P, bool capped = true) const;
+  double tangent_shear_ratio(const Material &M, const double *st) const;
   void grow_work();
   void deformation_pass(double **state);
   void constitutive_update(double **state, bool advance);

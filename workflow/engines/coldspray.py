@@ -136,6 +136,7 @@ class ColdsprayEngine(Engine):
                 f"supportgrowth {num.support_growth:.10g} &",
                 f"                viscosity {num.viscosity} hgplastic {num.hourglass_plastic} "
                 f"hgframe {num.hourglass_frame} hgflow {num.hourglass_flow:.10g} "
+                f"hgdamage {num.hourglass_damage} hgstiffness {num.hourglass_stiffness} "
                 f"vischeat {yn[num.viscous_heating]} frictionheat {yn[num.friction_heating]} &",
                 "                coldspray/contact mu ${mu}"]
         for i, name in enumerate(c.body_materials, start=1):
