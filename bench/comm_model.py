@@ -34,8 +34,9 @@ from coldspray.workflow.config import load_study
 from coldspray.workflow.deck import build_deck
 
 # doubles forwarded per ghost and step: atom style smd with `comm_modify vel yes` (x 3, v 3,
-# vfrac, vest 3, esph = 11), coldspray/tlsph (31 at the defaults, 41 with the hgframe current
-# or hgflow options; see pack_forward_comm in pair_coldspray_tlsph.cpp), coldspray/contact (2).
+# vfrac, vest 3, esph = 11), coldspray/tlsph (31 at the defaults, up to 42 with the hgframe
+# current, hgflow and hgstiffness tangent options; see pack_forward_comm in
+# pair_coldspray_tlsph.cpp), coldspray/contact (2).
 # The 9 of a reference update and the border exchange at neighbour rebuilds come on top.
 FORWARD_DOUBLES = 11 + 31 + 2
 

@@ -181,18 +181,20 @@ JC = dict(A=862e6, B=331e6, n=0.34, C=0.014, epdot0=1.0, m=0.8, Ttrans=298.0, Tm
 E, NU = 114.4e9, 0.3  # the deck's elastic constants [Pa], [-]
 
 
-@pytest.mark.parametrize("ep, epdot, T", [(0.05, 1e6, 298.0), (0.5, 1e7, 900.0)])
-def test_tangent_hourglass_stiffness_scales_yielding_pairs(ep, epdot, T):
+@pytest.mark.parametrize("ep, epdot, T, bx", [(0.05, 1e6, 298.0, "sm"), (0.5, 1e7, 900.0, "sm"),
+                                           (0.5, 1e7, 900.0, "p")])
+def test_tangent_hourglass_stiffness_scales_yielding_pairs(ep, epdot, T, bx):
     """hgstiffness tangent: in a particle that yields (plastic strain rate > 0) the dissipative
     coefficient is scaled by sqrt(G_ep / G), G_ep = G H / (3G + H), H the JC hardening slope
     B n ep^(n-1) (1 + C ln(epdot/epdot0)) (1 - T*^m); a particle that does not yield (rate 0,
-    elastic unloading) keeps the elastic damping."""
+    elastic unloading) keeps the elastic damping. Periodic in x (bx p): the pairs across the seam
+    read the factor of their ghosts (forward communication of the same force call)."""
     jc = '"' + " ".join(f"{k} {v!r}" for k, v in JC.items()) + '"'
     state = {"epdot": epdot, "temperature": T}
-    _, f_el = lattice_force(plastic_strain=ep, state=state, jc=jc)
-    _, f_tan = lattice_force(plastic_strain=ep, state=state, jc=jc, hgst="tangent")
+    _, f_el = lattice_force(plastic_strain=ep, state=state, jc=jc, bx=bx)
+    _, f_tan = lattice_force(plastic_strain=ep, state=state, jc=jc, hgst="tangent", bx=bx)
     _, f_rest = lattice_force(plastic_strain=ep, state={"epdot": 0.0, "temperature": T}, jc=jc,
-                              hgst="tangent")
+                              hgst="tangent", bx=bx)
     G = E / (2.0 * (1.0 + NU))
     Ts = (T - JC["Ttrans"]) / (JC["Tmelt"] - JC["Ttrans"])
     H = (JC["B"] * JC["n"] * ep ** (JC["n"] - 1.0) * (1.0 + JC["C"] * np.log(epdot / JC["epdot0"]))
