@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 # SPDX-License-Identifier: GPL-2.0-or-later
 """Where the hourglass work (ALLAE) of a finished case sits: powder or substrate, and whether
-the particle has failed (JC damage D = 1) at the end time.
+the particle has failed (JC damage D = 1) at the end time, and its plastic strain then.
 
 Usage:
   python bench/hourglass_where.py CASE_DIR [CASE_DIR ...]
@@ -27,6 +27,9 @@ import numpy as np
 DUMP = "where.lammpstrj"
 # compute coldspray/energy columns (1-based): 4 ALLAE [J], 10 D, 11 plastic strain
 COLUMNS = "id type mol c_en[4] c_en[10] c_en[11]"
+# plastic strain classes: below 1e-3 a particle's pairs are elastic (spring hg) unless the partner
+# yielded (HG_PLASTIC_STRAIN of the plugin)
+EP_BINS = ((0.0, 1e-3), (1e-3, 0.3), (0.3, 1.0), (1.0, np.inf))
 
 
 def rerun_with_dump(case: Path) -> Path:
@@ -73,6 +76,13 @@ def table(case: Path, scratch: Path) -> str:
         for label, fmask in (("D = 1", failed), ("D < 1", ~failed)):
             m = bmask & fmask
             out.append(f"{body:<10} {label:<8} {m.mean():9.2%} {ae[m].sum() / total:11.1%} {ae[m].sum() / e0:9.2%}")
+    ep = a[:, 5]
+    out.append(f"{'body':<10} {'ep at end':<11} {'particles':>9} {'ALLAE share':>11} {'ALLAE/E0':>9}")
+    for body, bmask in (("powder", ~sub), ("substrate", sub)):
+        for lo, hi in EP_BINS:
+            m = bmask & (ep >= lo) & (ep < hi)
+            label = f"{lo:g}-{hi:g}" if np.isfinite(hi) else f">= {lo:g}"
+            out.append(f"{body:<10} {label:<11} {m.mean():9.2%} {ae[m].sum() / total:11.1%} {ae[m].sum() / e0:9.2%}")
     return "\n".join(out)
 
 

@@ -105,3 +105,15 @@ def test_digest_names_the_configuration():
     b = parse_study(SEED.replace("# m/s", "# metres per second"))  # comments do not matter
     c = parse_study(SEED.replace("lateral_gap = 1e-6", "lateral_gap = 2e-6"))
     assert a.digest() == b.digest() != c.digest()
+
+
+@pytest.mark.parametrize("key, default, other", [("hourglass_damage", "product", "failed"),
+                                                 ("hourglass_stiffness", "elastic", "tangent")])
+def test_later_hourglass_keys_at_their_default_keep_the_digest(key, default, other):
+    """A key at its default computes what the engine did before the key existed, so the digest
+    (folders, the shipped outcome table) stays; another value is another set-up."""
+    base = parse_study(SEED)
+    same = parse_study(SEED.replace("[numerics]\n", f'[numerics]\n{key} = "{default}"\n'))
+    new = parse_study(SEED.replace("[numerics]\n", f'[numerics]\n{key} = "{other}"\n'))
+    assert getattr(new.numerics, key) == other
+    assert base.digest() == same.digest() != new.digest()

@@ -124,6 +124,11 @@ class Study:
         # does (also not in the digest): measured on a 2D Ti case at 15 ns, end-state channels
         # moved by <= 4e-6 relative, the current contact energy ALLCE by 6e-5 (checkpoint.py)
         payload["numerics"].pop("checkpoint_every", None)
+        # keys added later: at their defaults a case computes what it did before they existed
+        # (bit-identical), so its digest, and the folders and outcome table keyed on it, stay
+        for key, default in (("hourglass_damage", "product"), ("hourglass_stiffness", "elastic")):
+            if payload["numerics"].get(key) == default:
+                payload["numerics"].pop(key)
         if not self.bonding.enabled:
             payload.pop("bonding")  # a study without bonding keeps the set-up it had before
         payload["materials"] = {n: m.si_values() for n, m in sorted(self.materials.items())}
