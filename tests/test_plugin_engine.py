@@ -570,6 +570,10 @@ def test_reference_trigger_options_refuse_bad_values():
     assert_refused(["pair_style coldspray/tlsph refbodies some"], "refbodies some is not allowed")
     assert_refused(["pair_style coldspray/tlsph hgframe lab"], "hgframe lab is not allowed")
     assert_refused(["pair_style coldspray/tlsph hgflow -1"], "hgflow -1 is not allowed")
+    assert_refused(["pair_style coldspray/tlsph viscosity shear"],
+                   "viscosity shear is not allowed; allowed: volumetric .default., pairwise")
+    assert_refused(["pair_style coldspray/tlsph vischeat on"], "vischeat on is not allowed; allowed: yes, no")
+    assert_refused(["pair_style coldspray/tlsph frictionheat 1"], "frictionheat 1 is not allowed; allowed: yes, no")
 
 
 def test_hourglass_damage_and_stiffness_options_refuse_bad_values():

@@ -35,6 +35,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <initializer_list>
 #include <limits>
 
 using namespace LAMMPS_NS;
@@ -122,6 +123,18 @@ void PairColdsprayTLSPH::allocate()
 
 void PairColdsprayTLSPH::settings(int narg, char **arg)
 {
+  // the value of keyword arg[k] as the index of its name in `names`; else an error naming
+  // the keyword, the value and what is allowed
+  auto choice = [&](int k, std::initializer_list<const char *> names, const char *allowed) {
+    int index = 0;
+    for (const char *name : names) {
+      if (strcmp(arg[k + 1], name) == 0) return index;
+      ++index;
+    }
+    error->all(FLERR, "pair_style coldspray/tlsph: {} {} is not allowed; allowed: {}", arg[k], arg[k + 1],
+               allowed);
+    return -1;
+  };
   int iarg = 0;
   while (iarg < narg) {
     if (strcmp(arg[iarg], "refupdate") == 0 && iarg + 1 < narg) {
@@ -136,22 +149,14 @@ void PairColdsprayTLSPH::settings(int narg, char **arg)
                       "(default), capped (viscous), elastic", arg[iarg + 1]);
       iarg += 2;
     } else if (strcmp(arg[iarg], "refmeasure") == 0 && iarg + 1 < narg) {
-      if (strcmp(arg[iarg + 1], "gradient") == 0) ref_stretch = 0;
-      else if (strcmp(arg[iarg + 1], "stretch") == 0) ref_stretch = 1;
-      else error->all(FLERR, "pair_style coldspray/tlsph: refmeasure {} is not allowed; allowed: gradient "
-                      "(max |F - I|, default), stretch (principal stretch of U)", arg[iarg + 1]);
+      ref_stretch = choice(iarg, {"gradient", "stretch"},
+                           "gradient (max |F - I|, default), stretch (principal stretch of U)");
       iarg += 2;
     } else if (strcmp(arg[iarg], "refbodies") == 0 && iarg + 1 < narg) {
-      if (strcmp(arg[iarg + 1], "all") == 0) ref_per_body = 0;
-      else if (strcmp(arg[iarg + 1], "each") == 0) ref_per_body = 1;
-      else error->all(FLERR, "pair_style coldspray/tlsph: refbodies {} is not allowed; allowed: all "
-                      "(default), each", arg[iarg + 1]);
+      ref_per_body = choice(iarg, {"all", "each"}, "all (default), each");
       iarg += 2;
     } else if (strcmp(arg[iarg], "hgframe") == 0 && iarg + 1 < narg) {
-      if (strcmp(arg[iarg + 1], "reference") == 0) hg_current = 0;
-      else if (strcmp(arg[iarg + 1], "current") == 0) hg_current = 1;
-      else error->all(FLERR, "pair_style coldspray/tlsph: hgframe {} is not allowed; allowed: reference "
-                      "(default), current", arg[iarg + 1]);
+      hg_current = choice(iarg, {"reference", "current"}, "reference (default), current");
       iarg += 2;
     } else if (strcmp(arg[iarg], "hgflow") == 0 && iarg + 1 < narg) {
       hg_flow = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
@@ -159,30 +164,16 @@ void PairColdsprayTLSPH::settings(int narg, char **arg)
                                     "(0 = off)", hg_flow);
       iarg += 2;
     } else if (strcmp(arg[iarg], "hgdamage") == 0 && iarg + 1 < narg) {
-      if (strcmp(arg[iarg + 1], "product") == 0) hg_damage = 0;
-      else if (strcmp(arg[iarg + 1], "max") == 0) hg_damage = 1;
-      else if (strcmp(arg[iarg + 1], "failed") == 0) hg_damage = 2;
-      else error->all(FLERR, "pair_style coldspray/tlsph: hgdamage {} is not allowed; allowed: product "
-                      "(default), max, failed", arg[iarg + 1]);
+      hg_damage = choice(iarg, {"product", "max", "failed"}, "product (default), max, failed");
       iarg += 2;
     } else if (strcmp(arg[iarg], "hgstiffness") == 0 && iarg + 1 < narg) {
-      if (strcmp(arg[iarg + 1], "elastic") == 0) hg_tangent = 0;
-      else if (strcmp(arg[iarg + 1], "tangent") == 0) hg_tangent = 1;
-      else error->all(FLERR, "pair_style coldspray/tlsph: hgstiffness {} is not allowed; allowed: elastic "
-                      "(default), tangent", arg[iarg + 1]);
+      hg_tangent = choice(iarg, {"elastic", "tangent"}, "elastic (default), tangent");
       iarg += 2;
     } else if (strcmp(arg[iarg], "viscosity") == 0 && iarg + 1 < narg) {
-      if (strcmp(arg[iarg + 1], "volumetric") == 0) visc_pairwise = 0;
-      else if (strcmp(arg[iarg + 1], "pairwise") == 0) visc_pairwise = 1;
-      else error->all(FLERR, "pair_style coldspray/tlsph: viscosity {} is not allowed; allowed: volumetric "
-                      "(default), pairwise", arg[iarg + 1]);
+      visc_pairwise = choice(iarg, {"volumetric", "pairwise"}, "volumetric (default), pairwise");
       iarg += 2;
     } else if ((strcmp(arg[iarg], "vischeat") == 0 || strcmp(arg[iarg], "frictionheat") == 0) && iarg + 1 < narg) {
-      int flag = -1;
-      if (strcmp(arg[iarg + 1], "yes") == 0) flag = 1;
-      else if (strcmp(arg[iarg + 1], "no") == 0) flag = 0;
-      else error->all(FLERR, "pair_style coldspray/tlsph: {} {} is not allowed; allowed: yes, no", arg[iarg],
-                      arg[iarg + 1]);
+      const int flag = choice(iarg, {"no", "yes"}, "yes, no");
       if (arg[iarg][0] == 'v') visc_heat = flag;
       else friction_heat = flag;
       iarg += 2;
