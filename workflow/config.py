@@ -126,8 +126,9 @@ class Study:
         payload["numerics"].pop("checkpoint_every", None)
         # keys added later: at their defaults a case computes what it did before they existed
         # (bit-identical), so its digest, and the folders and outcome table keyed on it, stay
-        for key, default in (("hourglass_damage", "product"), ("hourglass_stiffness", "elastic")):
-            if payload["numerics"].get(key) == default:
+        defaults = {f.name: f.default for f in dataclasses.fields(Numerics)}
+        for key in ("hourglass_damage", "hourglass_stiffness"):
+            if payload["numerics"].get(key) == defaults[key]:
                 payload["numerics"].pop(key)
         if not self.bonding.enabled:
             payload.pop("bonding")  # a study without bonding keeps the set-up it had before
