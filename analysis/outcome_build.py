@@ -5,8 +5,10 @@ runs of one (particle, target) pair: the cases `coldspray critical` ran for the 
 
 - v_cr: the bonded end of the final bracket (analysis.bonding.critical_bracket) at each studied
   diameter; vcr_F = v_cr(d) (d / 1 um)^n with n fitted over 2+ diameters (Dowding's law form,
-  analysis.validation.fit_size_law) or taken from the spec, labelled. A pair that bonds at no
-  studied speed gets vcr_open_high = true and v_cr = the largest speed run (a lower bound);
+  analysis.validation.fit_size_law) or taken from the spec, labelled; a diameter whose bracket
+  is open high (no bond up to the fastest speed) gives no v_cr to fit, and the row says n is not
+  fitted and why. A pair that bonds at no studied speed at the smallest diameter gets
+  vcr_open_high = true and v_cr = the largest speed run there (a lower bound);
 - erosion: the lowest speed at which the target loses more mass than the particle deposits, or
   the particle shatters (analysis.erosion): ver_ratio = v_er / v_cr, or 0 when none erodes;
 - restitution: of the speeds where the particle did not bond and left (e above
@@ -102,11 +104,19 @@ def pair_row(particle: str, target: str, studies, size_law: dict, restitution_la
     else:
         n_used = float(size_law["exponent"])
         n_text = f"n = {n_used:g} taken from {size_law['source']}"
+        open_ds = [s.diameter for s in studies if s.diameter not in closed]
+        if len(studies) >= 2:
+            n_text = (f"n NOT fitted: the bracket is open high at "
+                      f"{', '.join(f'{d * 1e6:g} um' for d in open_ds)} (no bond up to the fastest speed "
+                      f"run), so no second v_cr to fit; {n_text}")
     if len(closed) >= 2 and n_used == n:
         vcr_F = F  # the fitted law itself
     else:
         vcr_F = vcr * (d_ref / D_UNIT) ** n_used
     bound = "; v_cr is ABOVE the stored value (vcr_open_high: the DEM never bonds it)" if open_high else ""
+    if open_high and closed:  # bonds at a larger diameter only: the DEM's never-bond is conservative there
+        bound += (" although the runs bond at "
+                  + ", ".join(f"{d * 1e6:g} um from {v:g} m/s" for d, v in sorted(closed.items())))
     vcr_source = f"simulated: {where}: {'; '.join(text)}; {n_text}{bound}; sharp step (spread 0)"
 
     recs = sorted(ref.records, key=lambda r: r.velocity)

@@ -66,7 +66,11 @@ def test_shipped_spec_generates_one_bonding_study_per_pair():
     spec = osp.load_spec()
     assert {(p.particle, p.target) for p in spec.pairs} == SHIPPED_PAIRS
     for pair in spec.pairs:
-        assert pair.diameters == (10e-6,)  # the seed blend's median
+        assert pair.diameters == (10e-6, 20e-6)  # the seed blend's median and coarse tail
+        # 6 ns per um of diameter: 60 ns at 10 um exactly (the digest of the 10 um runs), 120 at 20
+        assert [osp.impact_study(spec, pair, d).end_time for d in pair.diameters] == [60e-9, 120e-9]
+        big = osp.impact_study(spec, pair, 20e-6)
+        assert big.substrate.width == pytest.approx(60e-6) and big.particles[0].diameter == 20e-6
         s = osp.impact_study(spec, pair, 10e-6)
         assert s.layout == "single" and s.dimension == 3 and s.bonding.enabled
         assert s.bonding.strain_threshold == 1.43  # calibrated on Cu/Cu, not retuned
@@ -94,6 +98,8 @@ def test_shipped_spec_generates_one_bonding_study_per_pair():
     (('particle = "Ti"\ntarget = "Ti6Al4V"', 'particle = "Al"\ntarget = "Al"'), "pair[1]",
      ["Al on Al is listed twice"]),
     (("[size_law]\nexponent = 0.19\n", "[size_law]\n"), "size_law.exponent", ["required"]),
+    (("end_time = 12e-9", "end_time = 12e-9\nend_time_per_um = 1.5e-9"), "pair[0].end_time",
+     ["end_time", "end_time_per_um", "not both"]),
     (('target = "Al"', 'target = "Alu"'), "pair[0]", ["generates is refused", "substrate.material",
                                                        "unknown material 'Alu'"]),
 ])
@@ -164,6 +170,24 @@ def test_one_rebound_takes_the_spec_exponent_and_two_diameters_fit_the_size_law(
     assert float(row.v_cr(40e-6)) == pytest.approx(800.0, rel=1e-4)
     assert row.restitution == 0.1 and row.restitution_velocity == 700.0 and row.restitution_exponent == 0.5
     assert "one rebound" in row.restitution_source and "assumed" in row.restitution_source
+
+
+def test_a_diameter_open_high_leaves_the_size_exponent_unfitted_and_says_why():
+    bonds = [(700, False, 0.1, 1.3, False), (850, True, 0.0, 1.5, False), (1000, True, 0.0, 2.0, False)]
+    never = [(700, False, 0.1, 1.3, False), (1000, False, 0.05, 1.6, False)]
+    law = {"exponent": 0.0, "source": "project: no size effect"}
+    # bonds at 10 um, not up to 1000 m/s at 20 um: one v_cr only, n is the spec's, labelled
+    row = pair_row("Al", "Al", [runs(bonds, d=10e-6), runs(never, d=20e-6)], law, RESTITUTION)
+    assert not row.vcr_open_high and row.vcr_n == 0.0 and float(row.v_cr(10e-6)) == 850.0
+    assert "n NOT fitted: the bracket is open high at 20 um" in row.vcr_source
+    assert "taken from project: no size effect" in row.vcr_source and "fitted over" not in row.vcr_source
+    assert "no bond at any speed up to 1000 m/s at 20 um" in row.vcr_source
+    # the other way round: open at 10 um (the reference), so the pair never bonds in the DEM,
+    # and the row names the larger diameter that did bond
+    row = pair_row("Al", "Al", [runs(never, d=10e-6), runs(bonds, d=20e-6)], law, RESTITUTION)
+    assert row.vcr_open_high and "n NOT fitted: the bracket is open high at 10 um" in row.vcr_source
+    assert "although the runs bond at 20 um from 850 m/s" in row.vcr_source
+    assert np.all(row.bond_probability(np.linspace(300.0, 3000.0, 10), 20e-6) == 0.0)
 
 
 def test_old_tables_without_the_open_high_flag_still_load():

@@ -24,7 +24,9 @@ interface bonding on). Units: SI (m, s, m/s).
     diameters = [10e-6]         m; 2 or more: the size exponent is fitted
     tolerance = 50.0            m/s, bisection stops when the bracket is this narrow
     particles_per_diameter = 8
-    end_time = 60e-9            s
+    end_time = 60e-9            s, at every diameter; or
+    end_time_per_um = 6e-9      s per um of diameter (60 ns at 10 um, 120 ns at 20 um): the
+                                impact is self-similar in d/v, so its duration scales with d
 """
 from __future__ import annotations
 
@@ -88,6 +90,8 @@ PAIR_FIELDS = {
     "tolerance": Field("float", default=50.0, low=1.0, high=1000.0, unit="m/s"),
     "particles_per_diameter": Field("int", default=8, low=4, high=40),
     "end_time": Field("float", default=60.0e-9, low=1.0e-9, high=1.0e-6, unit="s"),
+    "end_time_per_um": Field("float", default=0.0, low=0.0, high=1.0e-7, unit="s per um of diameter",
+                             help="0 = end_time at every diameter"),
 }
 
 
@@ -100,6 +104,14 @@ class PairSpec:
     tolerance: float  # m/s
     particles_per_diameter: int
     end_time: float  # s
+    end_time_per_um: float = 0.0  # s per um of diameter; 0 = end_time at every diameter
+
+    def end_time_at(self, diameter: float) -> float:
+        """End time [s] of the impact at `diameter` [m]; rounded to 12 digits so that
+        6e-9 s/um at 10 um is the 60e-9 s a fixed end time gives (same study digest)."""
+        if self.end_time_per_um <= 0.0:
+            return self.end_time
+        return float(f"{self.end_time_per_um * diameter * 1e6:.12g}")
 
     @property
     def folder(self) -> str:
@@ -152,6 +164,9 @@ def parse_spec(text: str, source: str = "<outcome build spec>") -> BuildSpec:
         raise r.error("pair", "give at least one [[pair]] table")
     for i, table in enumerate(top["pair"]):
         p = PairSpec(**r.table(table, f"pair[{i}]", PAIR_FIELDS))
+        if p.end_time_per_um > 0.0 and "end_time" in table:
+            raise r.error(f"pair[{i}].end_time", "give end_time (s, every diameter) or end_time_per_um "
+                          "(s per um of diameter), not both")
         if (p.particle, p.target) in seen:
             raise r.error(f"pair[{i}]", f"{p.particle} on {p.target} is listed twice")
         if len(set(p.diameters)) != len(p.diameters):
@@ -181,7 +196,7 @@ def study_text(spec: BuildSpec, pair: PairSpec, diameter: float) -> str:
         engine = "coldspray"
         dimension = {imp["dimension"]}
         velocities = [{", ".join(f"{v!r}" for v in pair.velocities)}]  # m/s
-        end_time = {pair.end_time!r}  # s
+        end_time = {pair.end_time_at(diameter)!r}  # s
 
         [geometry]
         layout = "single"
@@ -228,7 +243,8 @@ def table_resolution(spec: BuildSpec) -> str:
     """The `resolution` of a table built from the spec: what every pair's studies share."""
     imp = spec.impact
     per = sorted({resolution_text(spec, p) for p in spec.pairs})
-    ends = sorted({f"{p.end_time * 1e9:g} ns" for p in spec.pairs})
+    ends = sorted({f"{p.end_time_per_um * 1e9:g} ns per um of diameter" if p.end_time_per_um > 0
+                   else f"{p.end_time * 1e9:g} ns" for p in spec.pairs})
     if imp["dimension"] == 3:
         body, block = "sphere", f"{imp['block_width']:g} x {imp['block_width']:g} x {imp['block_depth']:g}"
     else:
