@@ -98,9 +98,15 @@ def pair_row(particle: str, target: str, studies, size_law: dict, restitution_la
         from .validation import fit_size_law
         ds = sorted(closed)
         F, n = fit_size_law(ds, [closed[d] for d in ds])
+        n += 0.0  # equal v_cr fit to -0.0
         n_used = min(max(n, N_RANGE[0]), N_RANGE[1])
         n_text = f"n = {n:.3f} fitted over {len(ds)} diameters" + (
             f", clamped to {n_used:g}" if n_used != n else "")
+        (lo_s, hi_s), (lo_l, hi_l) = brackets[ds[0]], brackets[ds[-1]]
+        if not (math.isnan(lo_s) or math.isnan(lo_l)):  # the brackets' own uncertainty of n
+            span = math.log(ds[-1] / ds[0])
+            n_text += (f" (the brackets allow n = {math.log(lo_s / hi_l) / span:.3f} to "
+                       f"{math.log(hi_s / lo_l) / span:.3f})")
     else:
         n_used = float(size_law["exponent"])
         n_text = f"n = {n_used:g} taken from {size_law['source']}"
@@ -108,7 +114,7 @@ def pair_row(particle: str, target: str, studies, size_law: dict, restitution_la
         if len(studies) >= 2:
             n_text = (f"n NOT fitted: the bracket is open high at "
                       f"{', '.join(f'{d * 1e6:g} um' for d in open_ds)} (no bond up to the fastest speed "
-                      f"run), so no second v_cr to fit; {n_text}")
+                      f"run there), so fewer than 2 diameters give a v_cr to fit; {n_text}")
     if len(closed) >= 2 and n_used == n:
         vcr_F = F  # the fitted law itself
     else:

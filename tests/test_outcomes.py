@@ -166,6 +166,9 @@ def test_one_rebound_takes_the_spec_exponent_and_two_diameters_fit_the_size_law(
     row = pair_row("Al", "Al", [runs(large, d=40e-6), runs(small, d=10e-6)], SIZE_LAW, RESTITUTION)
     n = math.log(900.0 / 800.0) / math.log(4.0)  # v_cr 900 at 10 um, 800 at 40 um
     assert row.vcr_n == pytest.approx(n, abs=1e-4) and "fitted over 2 diameters" in row.vcr_source
+    # n from the bracket ends: 700-900 m/s at 10 um, 700-800 m/s at 40 um
+    low, high = math.log(700.0 / 800.0) / math.log(4.0), math.log(900.0 / 700.0) / math.log(4.0)
+    assert f"the brackets allow n = {low:.3f} to {high:.3f}" in row.vcr_source
     assert float(row.v_cr(10e-6)) == pytest.approx(900.0, rel=1e-4)
     assert float(row.v_cr(40e-6)) == pytest.approx(800.0, rel=1e-4)
     assert row.restitution == 0.1 and row.restitution_velocity == 700.0 and row.restitution_exponent == 0.5
