@@ -95,7 +95,8 @@ def onset(name: str, out: Path, velocities, ppd: int) -> None:
     vs, strains = [], []
     for c in res.cases:
         if c.status != "ok" or not c.frames:
-            print(f"| {c.velocity:g} | - | {c.status} |")
+            why = c.cause or ("no frames written" if c.status == "ok" else "")
+            print(f"| {c.velocity:g} | - | {c.status}{': ' + why if why else ''} |")
             continue
         f = read_frame(folder / case_key(c.velocity) / c.frames[-1][3])
         vs.append(c.velocity)

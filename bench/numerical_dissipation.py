@@ -46,20 +46,24 @@ def study_with(name: str, velocities, end_time, sets: list[str]):
     from coldspray import lammps_inputs
     from coldspray.workflow.config import load_study
     path = Path(name) if (name.endswith(".toml") or Path(name).exists()) else lammps_inputs.studies()[name]
+    from coldspray.api import with_table
+    from coldspray.workflow.errors import StudyError
     study = load_study(path)
+    for item in sets:  # through the study text, so each value is validated as in a file
+        key, _, val = item.partition("=")
+        for table in ("numerics", "substrate", "contact"):
+            if key in {f.name for f in dataclasses.fields(getattr(study, table))}:
+                try:
+                    study = with_table(study, table, **{key: _value(val)})
+                except StudyError as exc:
+                    raise SystemExit(f"--set {item}: {exc}") from None
+                break
+        else:
+            raise SystemExit(f"--set {item}: {key!r} is not a key of [numerics], [substrate] or [contact]")
     if velocities:
         study = study.with_velocities(velocities)
     if end_time:
         study = dataclasses.replace(study, end_time=float(end_time))
-    for item in sets:
-        key, _, val = item.partition("=")
-        for table in ("numerics", "substrate", "contact"):
-            obj = getattr(study, table)
-            if key in {f.name for f in dataclasses.fields(obj)}:
-                study = dataclasses.replace(study, **{table: dataclasses.replace(obj, **{key: _value(val)})})
-                break
-        else:
-            raise SystemExit(f"--set {item}: {key!r} is not a key of [numerics], [substrate] or [contact]")
     return study
 
 

@@ -76,26 +76,27 @@ def with_velocities(study, velocities, field: str = "velocities"):
 def with_numerics(study, **values):
     """The study with [numerics] entries replaced, validated through the study-file schema (so
     a bad value is refused exactly as it would be in the file)."""
-    from coldspray.workflow.config import parse_study
-    text = _replace_table_keys(study.text, "numerics", values)
-    new = parse_study(text, source=study.source)
-    for key, value in values.items():
-        if getattr(new.numerics, key, object()) != value:  # the rewrite must have taken effect
-            raise StudyError(f"could not set numerics.{key} = {value!r} in the study text",
-                             source=study.source, field=f"numerics.{key}")
-    return dataclasses.replace(new, velocities=study.velocities)
+    return with_table(study, "numerics", **values)
 
 
 def with_bonding(study, **values):
     """The study with [bonding] entries replaced (e.g. strain_threshold=1.2), validated through
     the study-file schema as with_numerics."""
+    return with_table(study, "bonding", **values)
+
+
+def with_table(study, table: str, **values):
+    """The study with entries of one table ([numerics], [substrate], [contact], [bonding], ...)
+    replaced in its text and the text validated again through the study-file schema, so a bad
+    value is refused exactly as it would be in the file. The impact speeds are kept."""
     from coldspray.workflow.config import parse_study
-    text = _replace_table_keys(study.text, "bonding", values)
+    text = _replace_table_keys(study.text, table, values)
     new = parse_study(text, source=study.source)
+    parsed = getattr(new, table, None)
     for key, value in values.items():
-        if getattr(new.bonding, key, object()) != value:
-            raise StudyError(f"could not set bonding.{key} = {value!r} in the study text",
-                             source=study.source, field=f"bonding.{key}")
+        if parsed is not None and hasattr(parsed, key) and getattr(parsed, key) != value:
+            raise StudyError(f"could not set {table}.{key} = {value!r} in the study text",
+                             source=study.source, field=f"{table}.{key}")
     return dataclasses.replace(new, velocities=study.velocities)
 
 

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """Helpers shared by tests/test_plugin_*.py and bench/verify_engine.py: build the plugin with
-CMake (once, into plugin/build unless COLDSPRAY_PLUGIN_BUILD is set) and start LAMMPS from the
-pinned wheel with libmpi preloaded."""
+CMake (once, into plugin/build unless COLDSPRAY_PLUGIN_BUILD is set; the editable install's own
+build when it is current) and start LAMMPS from the pinned wheel with libmpi preloaded."""
 import ctypes
 import fcntl
 import glob
@@ -13,14 +13,44 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 BUILD = os.environ.get("COLDSPRAY_PLUGIN_BUILD", os.path.join(HERE, "build"))
 
 
+def _newest_source():
+    srcs = glob.glob(os.path.join(HERE, "src", "*")) + [os.path.join(HERE, "CMakeLists.txt")]
+    return max(os.path.getmtime(p) for p in srcs)
+
+
+def installed_build(newest=None):
+    """(plugin, shim) that `pip install -e .` of THIS tree compiled, if both are newer than every
+    plugin source, else None. Saves the tests a second compile of the same sources (40-77 s of
+    a CI run); a source edited since the install, an install of another tree or a non-editable
+    install (its Python code not in this tree) falls back to the CMake build in BUILD."""
+    if "COLDSPRAY_PLUGIN_BUILD" in os.environ:
+        return None
+    try:
+        import coldspray
+        import coldspray.plugin as installed
+    except ImportError:
+        return None
+    root = os.path.dirname(HERE)
+    if not os.path.abspath(coldspray.__file__).startswith(root + os.sep):
+        return None
+    so, shim = installed.plugin_path(), installed.materials_library_path()
+    newest = _newest_source() if newest is None else newest
+    if all(os.path.exists(p) and os.path.getmtime(p) >= newest for p in (so, shim)):
+        return so, shim
+    return None
+
+
 def build_plugin():
-    """Return (plugin .so path, material shim .so path); configure+build if missing.
+    """Return (plugin .so path, material shim .so path): the editable install's own build when
+    it is up to date (installed_build), else configure+build into BUILD if missing or stale.
     Several processes (pytest-xdist workers) may call this at once: an exclusive lock on a file
     in BUILD makes one of them build while the others wait, and none sees a half-linked .so."""
+    newest = _newest_source()
+    found = installed_build(newest)
+    if found:
+        return found
     so = os.path.join(BUILD, "coldsprayplugin.so")
     shim = os.path.join(BUILD, "libcoldspray_materials.so")
-    srcs = glob.glob(os.path.join(HERE, "src", "*")) + [os.path.join(HERE, "CMakeLists.txt")]
-    newest = max(os.path.getmtime(p) for p in srcs)
     os.makedirs(BUILD, exist_ok=True)
     with open(os.path.join(BUILD, ".build.lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes

@@ -149,3 +149,24 @@ def test_with_bonding_sets_the_threshold_in_the_deck_and_refuses_a_bad_value():
     assert new.digest() != base.digest()  # a different run: a resumed folder must not mix them
     with pytest.raises(StudyError, match=r"bonding\.strain_threshold.*-1"):
         api.with_bonding(base, strain_threshold=-1.0)
+
+
+def test_with_table_validates_substrate_and_contact_values_as_a_file_would():
+    # bench/numerical_dissipation.py --set goes through with_table: a bad sensitivity value is
+    # refused with the field named before anything runs, not passed on to LAMMPS
+    import importlib.util
+    from pathlib import Path
+
+    from coldspray import api
+    base = coldspray.load_study("seed-2d", velocities=[700.0])
+    new = api.with_table(base, "contact", friction=0.2)
+    assert new.contact.friction == 0.2 and new.velocities == base.velocities
+    with pytest.raises(StudyError, match=r"contact\.friction"):
+        api.with_table(base, "contact", friction=-0.5)
+    path = Path(__file__).resolve().parents[1] / "bench" / "numerical_dissipation.py"
+    spec = importlib.util.spec_from_file_location("numerical_dissipation", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    assert bench.study_with("seed-2d", [900.0], 20e-9, ["timestep_safety=0.05"]).numerics.timestep_safety == 0.05
+    with pytest.raises(SystemExit, match=r"--set timestep_safety=5: .*numerics\.timestep_safety.*allowed"):
+        bench.study_with("seed-2d", [900.0], 20e-9, ["timestep_safety=5"])

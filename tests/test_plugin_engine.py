@@ -31,6 +31,18 @@ def test_styles_registered():
     assert lmp.has_style("compute", "coldspray/energy")
 
 
+def test_tests_use_the_editable_install_build_only_when_it_is_current():
+    # an up-to-date editable install of this tree is reused (no second compile); a source newer
+    # than it (an edit since `pip install -e .`) makes the tests build plugin/ themselves
+    import coldspray.plugin as installed
+
+    assert ts.installed_build(newest=float("inf")) is None
+    found = ts.installed_build(newest=0.0)
+    if found is None:  # a non-editable install, or one of another tree: nothing to reuse
+        pytest.skip("coldspray is not an editable install of this tree")
+    assert found == (installed.plugin_path(), installed.materials_library_path())
+
+
 def assert_refused(lines, match):
     """The pair style lines after a one-type smd box fail with a message matching `match`."""
     lmp = ts.new_lammps()
