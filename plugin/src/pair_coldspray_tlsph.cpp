@@ -354,14 +354,14 @@ double PairColdsprayTLSPH::tangent_shear_ratio(const Material &M, const double *
 // Damping constant c_ij [N s/m] of the viscous hourglass control of a pair (before the intact
 // factor and the damper limit): alpha rho c V_i V_j W(R) / R, with pair means of alpha, rho, c.
 // One definition for the force and for the rate bound hgrate, so the bound matches the force.
-double PairColdsprayTLSPH::viscous_hg_coefficient(int i, int j, const Partner &P, bool capped) const
+double PairColdsprayTLSPH::viscous_hg_coefficient(int i, int j, double w, double R2, bool capped) const
 {
   const Material &Mi = mat[atom->type[i]], &Mj = mat[atom->type[j]];
   const double *vfrac = atom->vfrac, *rmass = atom->rmass;
   const double alpha = capped ? 0.5 * (Mi.hg + Mj.hg) : 0.5 * (Mi.hgv + Mj.hgv);
   const double rho = 0.5 * (rmass[i] / vfrac[i] + rmass[j] / vfrac[j]);
   const double c = 0.5 * (Mi.cwave + Mj.cwave);
-  return alpha * rho * c * vfrac[i] * vfrac[j] * P.w / sqrt(P.R2);
+  return alpha * rho * c * vfrac[i] * vfrac[j] * w / sqrt(R2);
 }
 
 void PairColdsprayTLSPH::grow_work()
@@ -391,64 +391,75 @@ void PairColdsprayTLSPH::grow_work()
 
 // Cache the body partners of every list entry: same molecule ID, within the kernel support
 // r_i + r_j in the reference configuration. Valid until the next neighbour-list build (local
-// and ghost indices are stable in between) or reference update.
+// and ghost indices are stable in between) or reference update. The entries of each row are
+// counted first and the cache allocated once at its size: filled by push_back it held up to
+// twice the entries, and three times while it grew (the peak memory of a case).
 void PairColdsprayTLSPH::build_partners()
 {
   double **x0 = atom->x0;
   double *radius = atom->radius;
   tagint *molecule = atom->molecule;
-  const int dim = domain->dimension;
   const bool periodic = domain->xperiodic || domain->yperiodic || domain->zperiodic;
   const int inum = list->inum;
   int *ilist = list->ilist, *numneigh = list->numneigh, **firstneigh = list->firstneigh;
 
-  // the partners of rows [lo, hi) appended to `out`, pstart[ii] relative to its start
-  auto rows = [&](int lo, int hi, std::vector<Partner> &out) {
-  for (int ii = lo; ii < hi; ii++) {
-    const int i = ilist[ii];
-    pstart[ii] = (int) out.size();
-    int *jlist = firstneigh[i];
-    for (int jj = 0; jj < numneigh[i]; jj++) {
-      const int j = jlist[jj] & NEIGHMASK;
-      if (molecule[i] != molecule[j]) continue;
-      Partner P;
-      P.j = j;
-      P.X[0] = x0[j][0] - x0[i][0];
-      P.X[1] = x0[j][1] - x0[i][1];
-      P.X[2] = x0[j][2] - x0[i][2];
-      if (periodic) domain->minimum_image(FLERR, P.X);
-      P.R2 = P.X[0] * P.X[0] + P.X[1] * P.X[1] + P.X[2] * P.X[2];
-      const double h = radius[i] + radius[j];
-      if (P.R2 >= h * h || P.R2 <= 0.0) continue;
-      const double R = sqrt(P.R2);
-      wendland(R, h, dim, P.w, P.dw);
-      for (int k = 0; k < 3; k++) P.g[k] = P.dw * P.X[k] / R;
-      out.push_back(P);
-    }
-  }
+  // list entry (i, j) is a partner: same body, 0 < |X| < r_i + r_j; P.j and P.X set
+  auto partner = [&](int i, int j, Partner &P) {
+    if (molecule[i] != molecule[j]) return false;
+    P.j = j;
+    P.X[0] = x0[j][0] - x0[i][0];
+    P.X[1] = x0[j][1] - x0[i][1];
+    P.X[2] = x0[j][2] - x0[i][2];
+    if (periodic) domain->minimum_image(FLERR, P.X);
+    const double R2 = P.X[0] * P.X[0] + P.X[1] * P.X[1] + P.X[2] * P.X[2];
+    const double h = radius[i] + radius[j];
+    return !(R2 >= h * h || R2 <= 0.0);
   };
-  partners.clear();
-  pstart.assign(inum + 1, 0);
-  if (nthreads > 1 && !periodic) {
-    // one block of consecutive rows per thread, joined in block order: the one-thread list
-    const int nb = nthreads;
-    std::vector<std::vector<Partner>> part(nb);
-    std::vector<size_t> off(nb + 1, 0);
-#pragma omp parallel for num_threads(nthreads) schedule(static, 1)
-    for (int b = 0; b < nb; b++) rows((int) ((long) inum * b / nb), (int) ((long) inum * (b + 1) / nb), part[b]);
-    for (int b = 0; b < nb; b++) off[b + 1] = off[b] + part[b].size();
-    partners.resize(off[nb]);
-#pragma omp parallel for num_threads(nthreads) schedule(static, 1)
-    for (int b = 0; b < nb; b++) {
-      std::copy(part[b].begin(), part[b].end(), partners.begin() + off[b]);
-      for (int ii = (int) ((long) inum * b / nb); ii < (int) ((long) inum * (b + 1) / nb); ii++) pstart[ii] += (int) off[b];
+  // count (fill = false: pstart[ii + 1] = partners of row ii) or fill rows [lo, hi)
+  auto rows = [&](int lo, int hi, bool fill) {
+    for (int ii = lo; ii < hi; ii++) {
+      const int i = ilist[ii];
+      int *jlist = firstneigh[i];
+      int n = 0;
+      Partner *out = fill ? partners.data() + pstart[ii] : nullptr;
+      for (int jj = 0; jj < numneigh[i]; jj++) {
+        Partner P;
+        if (!partner(i, jlist[jj] & NEIGHMASK, P)) continue;
+        if (fill) {
+          double R2, w, dw;
+          kernel_of(i, P, R2, w, dw);
+          const double R = sqrt(R2);
+          for (int k = 0; k < 3; k++) P.g[k] = dw * P.X[k] / R;
+          out[n] = P;
+        }
+        n++;
+      }
+      if (!fill) pstart[ii + 1] = n;
     }
-  } else
-    rows(0, inum, partners);
-  pstart[inum] = (int) partners.size();
+  };
+  pstart.assign(inum + 1, 0);
+  // one block of consecutive rows per thread (minimum_image is not for threads)
+  const int nb = (nthreads > 1 && !periodic) ? nthreads : 1;
+  auto blocks = [&](bool fill) {
+#pragma omp parallel for num_threads(nb) schedule(static, 1)
+    for (int b = 0; b < nb; b++) rows((int) ((long) inum * b / nb), (int) ((long) inum * (b + 1) / nb), fill);
+  };
+  blocks(false);
+  for (int ii = 0; ii < inum; ii++) pstart[ii + 1] += pstart[ii];
+  // a new vector, not resize: a cache that shrank gives its memory back
+  std::vector<Partner>((size_t) pstart[inum]).swap(partners);
+  blocks(true);
   partners_ncalls = neighbor->ncalls;
   shape_dirty = true;
   gather_dirty = true;
+}
+
+// |X|^2, W and dW/dR of entry P of owner i, as build_partners computed them from X (its g holds them)
+void PairColdsprayTLSPH::kernel_of(int i, const Partner &P, double &R2, double &w, double &dw) const
+{
+  R2 = P.X[0] * P.X[0] + P.X[1] * P.X[1] + P.X[2] * P.X[2];
+  const double h = atom->radius[i] + atom->radius[P.j];
+  wendland(sqrt(R2), h, domain->dimension, w, dw);
 }
 
 // Gather lists of the threaded passes: each owned particle's list row, and the entries of other
@@ -670,11 +681,18 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
 #pragma omp parallel for num_threads(nthreads) schedule(static)
       for (int i = 0; i < nlocal; i++) {
         hgrate[i] = 0.0;
+        double R2, w, dw;
         in_entry_order(
-            i, [&](int kp) { np[i]++; hgrate[i] += viscous_hg_coefficient(i, partners[kp].j, partners[kp]) / rmass[i]; },
+            i,
+            [&](int kp) {
+              np[i]++;
+              kernel_of(i, partners[kp], R2, w, dw);
+              hgrate[i] += viscous_hg_coefficient(i, partners[kp].j, w, R2) / rmass[i];
+            },
             [&](int g) {
               np[i]++;
-              hgrate[i] += viscous_hg_coefficient(gowner[g], i, partners[gentry[g]]) / rmass[i];
+              kernel_of(gowner[g], partners[gentry[g]], R2, w, dw);
+              hgrate[i] += viscous_hg_coefficient(gowner[g], i, w, R2) / rmass[i];
             });
       }
     } else {
@@ -684,7 +702,9 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
         for (int k = pstart[ii]; k < pstart[ii + 1]; k++) {
           const Partner &P = partners[k];
           const int j = P.j;
-          const double cij = viscous_hg_coefficient(i, j, P);
+          double R2, w, dw;
+          kernel_of(i, P, R2, w, dw);
+          const double cij = viscous_hg_coefficient(i, j, w, R2);
           np[i]++;
           hgrate[i] += cij / rmass[i];
           if (j < nlocal) {
@@ -716,6 +736,8 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
       state[i][ST_NPART] = np[i];
     }
     shape_dirty = false;
+    // A is scratch of the rebuild (B is kept): its 9 doubles per particle go back until the next
+    std::vector<double>().swap(shapeA);
   }
 
   if (!(threaded && !shape)) {
@@ -1013,7 +1035,8 @@ void PairColdsprayTLSPH::force_pass(double **state, bool advance)
       const Partner &P = partners[kp];
       const int j = P.j;
       const double *X = P.X;
-      const double R2 = P.R2, w = P.w, dw = P.dw;
+      double R2, w, dw;
+      kernel_of(i, P, R2, w, dw);
       const double h = radius[i] + radius[j];
       const Material &Mj = mat[type[j]];
       const double *g = P.g;
@@ -1055,7 +1078,7 @@ void PairColdsprayTLSPH::force_pass(double **state, bool advance)
           // (tests/test_plugin_hourglass_fields.py).
           const double ri = hg_current ? error_along(Lcur[i], xij, vij, xij) : error_along(Fdot[i], X, vij, xij);
           const double rj = hg_current ? error_along(Lcur[j], xij, vij, xij) : error_along(Fdot[j], X, vij, xij);
-          coef = -0.5 * intact * viscous_hg_coefficient(i, j, P, false) * (ri + rj) / (r * r);
+          coef = -0.5 * intact * viscous_hg_coefficient(i, j, w, R2, false) * (ri + rj) / (r * r);
           // Tangent stiffness: in a yielding particle an hourglass mode is resisted by the
           // elastic-plastic shear modulus G_ep = G H / (3G + H), not by G, so its critical damping
           // scales with sqrt(rho G_ep), not with rho c: the wave speed is scaled by sqrt(G_ep / G).
@@ -1088,7 +1111,7 @@ void PairColdsprayTLSPH::force_pass(double **state, bool advance)
           // mode is removed within one step, the most an explicit damper can do.
           const double rate = dt * std::max(hgrate[i], hgrate[j]);
           const double cap = (rate > HG_DAMP_MAX) ? HG_DAMP_MAX / rate : 1.0;
-          coef = -0.5 * cap * intact * viscous_hg_coefficient(i, j, P) * (ri + rj) / (r * r);
+          coef = -0.5 * cap * intact * viscous_hg_coefficient(i, j, w, R2) * (ri + rj) / (r * r);
         } else {
           const double di = error_along(Fdef[i], X, xij, xij) / r, dj = error_along(Fdef[j], X, xij, xij) / r;
           const double Eav = 0.5 * (Mi.E + Mj.E);
@@ -1361,8 +1384,8 @@ double PairColdsprayTLSPH::memory_usage()
   const double gather = (double) (gown.capacity() + gstart.capacity() + gsplit.capacity() + gentry.capacity()) *
           sizeof(int) + (double) gowner.capacity() * sizeof(int) + (double) xbuf.capacity() * sizeof(double) +
       (double) (xidx.capacity() + xlist.capacity() + xown.capacity() + xbefore.capacity() + xafter.capacity() + pblock.capacity()) * sizeof(int);
-  return 49.0 * nmax * sizeof(double) +
-      (double) partners.capacity() * sizeof(Partner) + 3.0 * shapeA.capacity() * sizeof(double) + gather;
+  return 49.0 * nmax * sizeof(double) + (double) partners.capacity() * sizeof(Partner) +
+      (double) (shapeA.capacity() + sumF.capacity() + sumFdot.capacity()) * sizeof(double) + gather;
 }
 
 void *PairColdsprayTLSPH::extract(const char *name, int &dim)

@@ -79,13 +79,19 @@ class PairColdsprayTLSPH : public Pair {
   // Body partners of each list entry, cached at every neighbour-list build (and after a
   // reference update): the reference-configuration data do not change in between, and the
   // neighbour list holds up to 8x more pairs (support + skin, other bodies) than partners.
+  // 56 bytes an entry: |X|^2 and the kernel value and slope are recomputed where they are used
+  // (kernel_of), in the expressions of the build, so they have the bits they had when stored
+  // (80 bytes an entry then: issue 15 item 5, docs/benchmarks.md "Memory").
   struct Partner {
     int j;
     double X[3];    // x0_j - x0_i
     double g[3];    // kernel gradient dW/dR X/R
-    double R2, w, dw;    // |X|^2, kernel value and radial derivative at |X|
   };
-  std::vector<Partner> partners;
+  std::vector<Partner> partners;    // exactly as many as there are entries (counted first)
+  // |X|^2 [m^2], kernel value W [1/m^dim] and radial derivative dW/dR [1/m^(dim+1)] of entry P
+  // of list owner i, at |X| with support r_i + r_j (radii change only at reference updates, which
+  // rebuild the cache)
+  void kernel_of(int i, const Partner &P, double &R2, double &w, double &dw) const;
   std::vector<int> pstart;    // partners of ilist[ii]: [pstart[ii], pstart[ii+1])
   bigint partners_ncalls;     // neighbor->ncalls when the cache was built
   bool shape_dirty;           // B (inverse shape matrix) must be recomputed from the cache
@@ -141,7 +147,7 @@ class PairColdsprayTLSPH : public Pair {
 
   void allocate();
   void build_partners();
-  double viscous_hg_coefficient(int i, int j, const Partner &P, bool capped = true) const;
+  double viscous_hg_coefficient(int i, int j, double w, double R2, bool capped = true) const;
   double tangent_shear_ratio(const Material &M, const double *st) const;
   void grow_work();
   void deformation_pass(double **state);

@@ -86,7 +86,9 @@ void PairColdsprayTLSPH::heat_conduction(double **state, bool advance)
       const Partner &P = partners[kp];
       const int j = P.j;
       if (!conducts(i, j)) continue;
-      const double f = -P.dw / sqrt(P.R2);
+      double R2, w, dw;
+      kernel_of(i, P, R2, w, dw);
+      const double f = -dw / sqrt(R2);
       for (int a = 0; a < 3; a++)
         for (int b = 0; b < 3; b++) {
           const double xx = f * P.X[a] * P.X[b];
@@ -112,10 +114,12 @@ void PairColdsprayTLSPH::heat_conduction(double **state, bool advance)
       const double kj = mat[type[j]].kappa;
       const double kij = 2.0 * ki * kj / (ki + kj);
       // symmetric in i and j (e.M.e is even in e), so Q_j = -Q_i still holds
-      const double mi = moment_along(&tcond[COND_FIELDS * i + 1], P.X, P.R2);
-      const double mj = moment_along(&tcond[COND_FIELDS * j + 1], P.X, P.R2);
+      double R2, w, dw;
+      kernel_of(i, P, R2, w, dw);
+      const double mi = moment_along(&tcond[COND_FIELDS * i + 1], P.X, R2);
+      const double mj = moment_along(&tcond[COND_FIELDS * j + 1], P.X, R2);
       const double c = 0.5 * (1.0 / std::max(mi, 1.0 / COND_CORR_MAX) + 1.0 / std::max(mj, 1.0 / COND_CORR_MAX));
-      const double a = -2.0 * c * kij * vfrac[i] * vfrac[j] * P.dw / sqrt(P.R2);    // >= 0 [W/K]
+      const double a = -2.0 * c * kij * vfrac[i] * vfrac[j] * dw / sqrt(R2);    // >= 0 [W/K]
       const double q = a * (tcond[COND_FIELDS * j] - tcond[COND_FIELDS * i]);    // heat flow into i
       Q[i] += q;
       rate[i] += a;
