@@ -78,7 +78,7 @@ static inline double error_along(const double *T, const double *X, const double 
 }
 
 PairColdsprayTLSPH::PairColdsprayTLSPH(LAMMPS *lmp) :
-    Pair(lmp), refupdate_strain(0.0), cfl_visc(1.2), update_pending(0), nmax(0), Fdef(nullptr), Mfor(nullptr),
+    Pair(lmp), refupdate_strain(0.0), cfl_visc(1.2), update_pending(0), nmax(0), nmax_lcur(0), Fdef(nullptr), Mfor(nullptr),
     Bmat(nullptr), Fdot(nullptr), Lcur(nullptr), valid(nullptr), hgrate(nullptr), qmises(nullptr), hgstiff(nullptr), dtcfl(BIG), maxrad(0.0), maxrad0(0.0), support_growth(1.0), comm_mode(0), fixint(nullptr),
     nupdates(0), partners_ncalls(-1), shape_dirty(true), hg_viscous(2), visc_pairwise(0), visc_heat(0),
     friction_heat(1), hg_current(0), hg_flow(0.0), hg_damage(0), hg_tangent(0), ref_stretch(0), ref_per_body(0), maxmol(0), nthreads(1),
@@ -366,13 +366,19 @@ double PairColdsprayTLSPH::viscous_hg_coefficient(int i, int j, double w, double
 
 void PairColdsprayTLSPH::grow_work()
 {
+  // L is read only with hgframe current (force pass, forward comm)
+  const int lrows = hg_current ? std::max(nmax, atom->nmax) : 0;
+  if (lrows != nmax_lcur) {
+    memory->destroy(Lcur);
+    if (lrows > 0) memory->create(Lcur, lrows, 9, "coldspray/tlsph:L");
+    nmax_lcur = lrows;
+  }
   if (atom->nmax <= nmax) return;
   nmax = atom->nmax;
   memory->destroy(Fdef);
   memory->destroy(Mfor);
   memory->destroy(Bmat);
   memory->destroy(Fdot);
-  memory->destroy(Lcur);
   memory->destroy(valid);
   memory->destroy(hgrate);
   memory->destroy(qmises);
@@ -385,7 +391,6 @@ void PairColdsprayTLSPH::grow_work()
   memory->create(Mfor, nmax, 9, "coldspray/tlsph:M");
   memory->create(Bmat, nmax, 9, "coldspray/tlsph:B");
   memory->create(Fdot, nmax, 9, "coldspray/tlsph:Fdot");
-  memory->create(Lcur, nmax, 9, "coldspray/tlsph:L");
   shape_dirty = true;    // B was held per local index
 }
 
@@ -560,20 +565,22 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
 
   // The shape matrix A_i and its inverse B_i depend only on reference data (X, V0), so they
   // are computed when the partner cache is (re)built and kept until the next build.
+  // The sums of F and Fdot of an owned particle are taken in its rows of Fdef and Fdot, which
+  // finish() then turns into F and Fdot (no step reads the old ones in between).
   const bool shape = shape_dirty;
   const bool threaded = nthreads > 1;
   if (threaded) {
     // zeroed per particle by the gather below
     if (shape) shapeA.resize(9 * (size_t) nlocal);
-    sumF.resize(9 * (size_t) nlocal);
-    sumFdot.resize(9 * (size_t) nlocal);
     if (gather_dirty) build_gather();
   } else {
     if (shape) shapeA.assign(9 * (size_t) nlocal, 0.0);
-    sumF.assign(9 * (size_t) nlocal, 0.0);
-    sumFdot.assign(9 * (size_t) nlocal, 0.0);
+    if (nlocal > 0) {
+      std::fill(Fdef[0], Fdef[0] + 9 * (size_t) nlocal, 0.0);
+      std::fill(Fdot[0], Fdot[0] + 9 * (size_t) nlocal, 0.0);
+    }
   }
-  double *A = shapeA.data(), *Fs = sumF.data(), *Fds = sumFdot.data();
+  double *A = shapeA.data();
 
   const int inum = list->inum;
   int *ilist = list->ilist;
@@ -588,24 +595,30 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
     const double vij[3] = {vest[j][0] - vest[i][0], vest[j][1] - vest[i][1], vest[j][2] - vest[i][2]};
     if (to_i) {
       if (shape) t_add_outer(&A[9 * i], vfrac[j], P.X, P.g);
-      t_add_outer(&Fs[9 * i], vfrac[j], xij, P.g);
-      t_add_outer(&Fds[9 * i], vfrac[j], vij, P.g);
+      t_add_outer(Fdef[i], vfrac[j], xij, P.g);
+      t_add_outer(Fdot[i], vfrac[j], vij, P.g);
     }
     if (to_j) {
       if (shape) t_add_outer(&A[9 * j], vfrac[i], P.X, P.g);
-      t_add_outer(&Fs[9 * j], vfrac[i], xij, P.g);
-      t_add_outer(&Fds[9 * j], vfrac[i], vij, P.g);
+      t_add_outer(Fdef[j], vfrac[i], xij, P.g);
+      t_add_outer(Fdot[j], vfrac[i], vij, P.g);
     }
   };
-  // F = (sum) B and Fdot = (sum) B of particle i once its sums are complete; L = Fdot F^-1
+  // F = (sum) B and Fdot = (sum) B of particle i once its sums (in Fdef[i], Fdot[i]) are
+  // complete; L = Fdot F^-1 (only with hgframe current: nothing else reads it)
   auto finish = [&](int i) {
     valid[i] = 0.0;
     if (state[i][ST_NPART] == 0) {
       t_identity(Fdef[i]);
       t_zero(Fdot[i]);
     } else {
-      t_mul(&Fs[9 * i], Bmat[i], Fdef[i]);
-      t_mul(&Fds[9 * i], Bmat[i], Fdot[i]);
+      double Fs[9], Fds[9];
+      for (int k = 0; k < 9; k++) {
+        Fs[k] = Fdef[i][k];
+        Fds[k] = Fdot[i][k];
+      }
+      t_mul(Fs, Bmat[i], Fdef[i]);
+      t_mul(Fds, Bmat[i], Fdot[i]);
       if (dim == 2) {
         Fdef[i][2] = Fdef[i][5] = Fdef[i][6] = Fdef[i][7] = 0.0;
         Fdef[i][8] = 1.0;
@@ -615,13 +628,13 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
       double Finv[9];
       if (t_det(Fdef[i]) >= 1.0e-3 && t_inverse(Fdef[i], Finv, 1.0e-14)) {
         valid[i] = 1.0;
-        t_mul(Fdot[i], Finv, Lcur[i]);
+        if (hg_current) t_mul(Fdot[i], Finv, Lcur[i]);
       } else {
         t_identity(Fdef[i]);
         t_zero(Fdot[i]);
       }
     }
-    if (valid[i] == 0.0) t_zero(Lcur[i]);
+    if (hg_current && valid[i] == 0.0) t_zero(Lcur[i]);
   };
   if (threaded) {
     // the blocks of the force pass (rblock, xlist in the header): each block on one thread adds
@@ -630,8 +643,8 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
     // blocks: every sum in entry order, bit-identical to one thread
     auto zero = [&](int i) {
       if (shape) t_zero(&A[9 * i]);
-      t_zero(&Fs[9 * i]);
-      t_zero(&Fds[9 * i]);
+      t_zero(Fdef[i]);
+      t_zero(Fdot[i]);
     };
     // side entry g of particle i (its owner's row in another block): the partner's half only
     auto side = [&](int g) { entry(gowner[g], gentry[g], false, true); };
@@ -1384,8 +1397,8 @@ double PairColdsprayTLSPH::memory_usage()
   const double gather = (double) (gown.capacity() + gstart.capacity() + gsplit.capacity() + gentry.capacity()) *
           sizeof(int) + (double) gowner.capacity() * sizeof(int) + (double) xbuf.capacity() * sizeof(double) +
       (double) (xidx.capacity() + xlist.capacity() + xown.capacity() + xbefore.capacity() + xafter.capacity() + pblock.capacity()) * sizeof(int);
-  return 49.0 * nmax * sizeof(double) + (double) partners.capacity() * sizeof(Partner) +
-      (double) (shapeA.capacity() + sumF.capacity() + sumFdot.capacity()) * sizeof(double) + gather;
+  return 40.0 * nmax * sizeof(double) + 9.0 * nmax_lcur * sizeof(double) + (double) partners.capacity() * sizeof(Partner) +
+      (double) shapeA.capacity() * sizeof(double) + gather;
 }
 
 void *PairColdsprayTLSPH::extract(const char *name, int &dim)

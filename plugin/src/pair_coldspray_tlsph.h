@@ -60,11 +60,12 @@ class PairColdsprayTLSPH : public Pair {
   double cfl_visc;            // weight of q1 in the CFL estimate (Monaghan 1992: 1.2)
   double refupdate_strain;    // update reference when max |F - I| exceeds this (0 = never)
   int update_pending;
-  int nmax;
+  int nmax, nmax_lcur;
   double **Fdef, **Mfor;      // deformation gradient, P*B^T (ghosts via forward comm)
   double **Bmat;              // owned only
   double **Fdot;              // owned; ghosts via forward comm (viscous hourglass)
-  double **Lcur;              // velocity gradient Fdot F^-1 (ghosts too): hourglass rate in the current frame
+  double **Lcur;              // velocity gradient Fdot F^-1 (ghosts too): hourglass rate in the current frame;
+                              // allocated (nmax_lcur rows) only with hgframe current
   double *valid;              // 1: supported particle with a usable F; 0: detached (ghosts too)
   double *hgrate;             // viscous hourglass damping rate bound [1/s] (ghosts too)
   double *qmises;             // von Mises stress of the step [Pa] (ghosts too): flow-stress bound of hgflow
@@ -111,7 +112,7 @@ class PairColdsprayTLSPH : public Pair {
   int ref_per_body;           // 1: update only the bodies (molecule IDs) past the threshold; 0: all
   tagint maxmol;              // largest molecule ID
   std::vector<char> body_due;    // body (molecule ID) awaits a reference update
-  std::vector<double> shapeA, sumF, sumFdot;    // per-owned-atom 3x3 sums of the deformation pass
+  std::vector<double> shapeA;    // per-owned-atom 3x3 sum of a shape rebuild (F's and Fdot's are taken in Fdef, Fdot)
 
   // OpenMP threads (plugin/README.md, "Threads"). With more than one thread every partner sum
   // takes its entries in ascending entry order, the order in which the one-thread scatter adds
