@@ -288,8 +288,10 @@ def build_deck(study: Study, velocity: float) -> Deck:
     eng = c.engine
     sections = [_parameters(c), _materials(c), _system(c), _geometry(c), _groups(c), _properties(c),
                 eng.interactions(c), eng.integration(c), eng.energy(c), _thermo(c)]
+    # buffer no: each line is printed as it is formatted (the same text) instead of into one string
+    # of the whole frame first, about 280 bytes per particle at the peak of a case (issue 15 item 5)
     dump_cmd = ("write_dump      all custom dump.{frame}.lammpstrj " + " ".join(DUMP_COLUMNS + eng.dump_extra)
-                + " modify sort id format float %20.15g" + eng.dump_rename)
+                + " modify sort id buffer no format float %20.15g" + eng.dump_rename)
     num = study.numerics
     plan = RunPlan(chunk_steps=num.chunk_steps, end_time=study.end_time, frames=num.frames,
                    time_fix=eng.time_fix, dump_command=dump_cmd, energy_tolerance=num.energy_tolerance,

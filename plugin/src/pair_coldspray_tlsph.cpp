@@ -366,32 +366,39 @@ double PairColdsprayTLSPH::viscous_hg_coefficient(int i, int j, double w, double
 
 void PairColdsprayTLSPH::grow_work()
 {
+  // Rows for this step's owned particles and ghosts (nothing indexes past them), with 1/16 to
+  // spare for ghost counts that vary between rebuilds; not atom->nmax, which LAMMPS grows in
+  // steps of 16384 (45 % more rows than particles at seed-3d's 8 per diameter). The count of
+  // ghosts changes only where the neighbour lists are rebuilt, and so is the partner cache, so
+  // a regrow never adds a shape rebuild.
+  const int nall = atom->nlocal + atom->nghost;
+  if (nall > nmax) {
+    nmax = nall + nall / 16;
+    memory->destroy(Fdef);
+    memory->destroy(Mfor);
+    memory->destroy(Bmat);
+    memory->destroy(Fdot);
+    memory->destroy(valid);
+    memory->destroy(hgrate);
+    memory->destroy(qmises);
+    memory->destroy(hgstiff);
+    memory->create(valid, nmax, "coldspray/tlsph:valid");
+    memory->create(hgstiff, nmax, "coldspray/tlsph:hgstiff");
+    memory->create(hgrate, nmax, "coldspray/tlsph:hgrate");
+    memory->create(qmises, nmax, "coldspray/tlsph:qmises");
+    memory->create(Fdef, nmax, 9, "coldspray/tlsph:F");
+    memory->create(Mfor, nmax, 9, "coldspray/tlsph:M");
+    memory->create(Bmat, nmax, 9, "coldspray/tlsph:B");
+    memory->create(Fdot, nmax, 9, "coldspray/tlsph:Fdot");
+    shape_dirty = true;    // B was held per local index
+  }
   // L is read only with hgframe current (force pass, forward comm)
-  const int lrows = hg_current ? std::max(nmax, atom->nmax) : 0;
+  const int lrows = hg_current ? nmax : 0;
   if (lrows != nmax_lcur) {
     memory->destroy(Lcur);
     if (lrows > 0) memory->create(Lcur, lrows, 9, "coldspray/tlsph:L");
     nmax_lcur = lrows;
   }
-  if (atom->nmax <= nmax) return;
-  nmax = atom->nmax;
-  memory->destroy(Fdef);
-  memory->destroy(Mfor);
-  memory->destroy(Bmat);
-  memory->destroy(Fdot);
-  memory->destroy(valid);
-  memory->destroy(hgrate);
-  memory->destroy(qmises);
-  memory->destroy(hgstiff);
-  memory->create(valid, nmax, "coldspray/tlsph:valid");
-  memory->create(hgstiff, nmax, "coldspray/tlsph:hgstiff");
-  memory->create(hgrate, nmax, "coldspray/tlsph:hgrate");
-  memory->create(qmises, nmax, "coldspray/tlsph:qmises");
-  memory->create(Fdef, nmax, 9, "coldspray/tlsph:F");
-  memory->create(Mfor, nmax, 9, "coldspray/tlsph:M");
-  memory->create(Bmat, nmax, 9, "coldspray/tlsph:B");
-  memory->create(Fdot, nmax, 9, "coldspray/tlsph:Fdot");
-  shape_dirty = true;    // B was held per local index
 }
 
 // Cache the body partners of every list entry: same molecule ID, within the kernel support
