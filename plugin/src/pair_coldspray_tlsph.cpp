@@ -49,25 +49,6 @@ static constexpr double HG_DAMP_MAX = 0.5;    // largest dt x viscous hourglass 
 // values per partner entry in the threaded force pass (force_pass: pair_terms)
 static constexpr int NPAIRBUF = 11;
 
-// Wendland C2 kernel (Wendland 1995), support h; normalisation 7/(pi h^2) in 2D and
-// 21/(2 pi h^3) in 3D (Dehnen & Aly 2012, Table 1).
-static inline double wendland_norm(double h, int dim)
-{
-  return (dim == 2) ? 7.0 / (M_PI * h * h) : 21.0 / (2.0 * M_PI * h * h * h);
-}
-static inline void wendland(double r, double h, int dim, double &w, double &dwdr)
-{
-  const double q = r / h;
-  if (q >= 1.0) {
-    w = dwdr = 0.0;
-    return;
-  }
-  const double a = 1.0 - q, a3 = a * a * a;
-  const double c = wendland_norm(h, dim);
-  w = c * a3 * a * (1.0 + 4.0 * q);
-  dwdr = -20.0 * c * q * a3 / h;
-}
-
 // Hourglass error of a pair along its current vector: (T X - b) . x_ij. With T = F, b = x_ij it
 // is the deviation of the pair from the smooth field; with T = Fdot, b = v_ij its rate.
 static inline double error_along(const double *T, const double *X, const double *b, const double *xij)
@@ -404,13 +385,14 @@ void PairColdsprayTLSPH::grow_work()
 // Cache the body partners of every list entry: same molecule ID, within the kernel support
 // r_i + r_j in the reference configuration. Valid until the next neighbour-list build (local
 // and ghost indices are stable in between) or reference update. The entries of each row are
-// counted first and the cache allocated once at its size: filled by push_back it held up to
-// twice the entries, and three times while it grew (the peak memory of a case).
+// counted first and the cache allocated at that size: filled by push_back it held up to twice
+// the entries, and three times while it grew (the peak memory of a case).
 void PairColdsprayTLSPH::build_partners()
 {
   double **x0 = atom->x0;
   double *radius = atom->radius;
   tagint *molecule = atom->molecule;
+  const int dim = domain->dimension;
   const bool periodic = domain->xperiodic || domain->yperiodic || domain->zperiodic;
   const int inum = list->inum;
   int *ilist = list->ilist, *numneigh = list->numneigh, **firstneigh = list->firstneigh;
@@ -439,9 +421,10 @@ void PairColdsprayTLSPH::build_partners()
         if (!partner(i, jlist[jj] & NEIGHMASK, P)) continue;
         if (fill) {
           double R2, w, dw;
-          kernel_of(i, P, R2, w, dw);
+          kernel_of(P, radius[i] + radius[P.j], dim, R2, w, dw);
           const double R = sqrt(R2);
           for (int k = 0; k < 3; k++) P.g[k] = dw * P.X[k] / R;
+          P.w = w;
           out[n] = P;
         }
         n++;
@@ -458,20 +441,17 @@ void PairColdsprayTLSPH::build_partners()
   };
   blocks(false);
   for (int ii = 0; ii < inum; ii++) pstart[ii + 1] += pstart[ii];
-  // a new vector, not resize: a cache that shrank gives its memory back
-  std::vector<Partner>((size_t) pstart[inum]).swap(partners);
+  // The cache keeps its memory when the new count fills it to within 1/8 (most rebuilds: no new
+  // pages); otherwise it is freed before the new one is allocated at its exact size (both at
+  // once would double the peak) and so also gives back memory when the count fell.
+  const size_t nent = pstart[inum];
+  if (nent > partners.capacity() || nent < partners.capacity() - partners.capacity() / 8)
+    std::vector<Partner>().swap(partners);
+  partners.resize(nent);
   blocks(true);
   partners_ncalls = neighbor->ncalls;
   shape_dirty = true;
   gather_dirty = true;
-}
-
-// |X|^2, W and dW/dR of entry P of owner i, as build_partners computed them from X (its g holds them)
-void PairColdsprayTLSPH::kernel_of(int i, const Partner &P, double &R2, double &w, double &dw) const
-{
-  R2 = P.X[0] * P.X[0] + P.X[1] * P.X[1] + P.X[2] * P.X[2];
-  const double h = atom->radius[i] + atom->radius[P.j];
-  wendland(sqrt(R2), h, domain->dimension, w, dw);
 }
 
 // Gather lists of the threaded passes: each owned particle's list row, and the entries of other
@@ -701,18 +681,17 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
 #pragma omp parallel for num_threads(nthreads) schedule(static)
       for (int i = 0; i < nlocal; i++) {
         hgrate[i] = 0.0;
-        double R2, w, dw;
         in_entry_order(
             i,
             [&](int kp) {
               np[i]++;
-              kernel_of(i, partners[kp], R2, w, dw);
-              hgrate[i] += viscous_hg_coefficient(i, partners[kp].j, w, R2) / rmass[i];
+              const Partner &P = partners[kp];
+              hgrate[i] += viscous_hg_coefficient(i, P.j, P.w, R2_of(P)) / rmass[i];
             },
             [&](int g) {
               np[i]++;
-              kernel_of(gowner[g], partners[gentry[g]], R2, w, dw);
-              hgrate[i] += viscous_hg_coefficient(gowner[g], i, w, R2) / rmass[i];
+              const Partner &P = partners[gentry[g]];
+              hgrate[i] += viscous_hg_coefficient(gowner[g], i, P.w, R2_of(P)) / rmass[i];
             });
       }
     } else {
@@ -722,9 +701,7 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
         for (int k = pstart[ii]; k < pstart[ii + 1]; k++) {
           const Partner &P = partners[k];
           const int j = P.j;
-          double R2, w, dw;
-          kernel_of(i, P, R2, w, dw);
-          const double cij = viscous_hg_coefficient(i, j, w, R2);
+          const double cij = viscous_hg_coefficient(i, j, P.w, R2_of(P));
           np[i]++;
           hgrate[i] += cij / rmass[i];
           if (j < nlocal) {
@@ -1042,6 +1019,7 @@ void PairColdsprayTLSPH::force_pass(double **state, bool advance)
   double *vfrac = atom->vfrac, *radius = atom->radius, *rmass = atom->rmass;
   int *type = atom->type;
   const int nlocal = atom->nlocal;
+  const int dim = domain->dimension;
   const double dt = update->dt;
   double **chan = fixint->chan;
 
@@ -1055,8 +1033,7 @@ void PairColdsprayTLSPH::force_pass(double **state, bool advance)
       const Partner &P = partners[kp];
       const int j = P.j;
       const double *X = P.X;
-      double R2, w, dw;
-      kernel_of(i, P, R2, w, dw);
+      const double R2 = R2_of(P), w = P.w;
       const double h = radius[i] + radius[j];
       const Material &Mj = mat[type[j]];
       const double *g = P.g;
@@ -1151,6 +1128,8 @@ void PairColdsprayTLSPH::force_pass(double **state, bool advance)
         const double rho = 0.5 * (rmass[i] / vfrac[i] + rmass[j] / vfrac[j]);
         const double c = 0.5 * (Mi.cwave + Mj.cwave);
         const double Q = rho * (-q1 * c * mu + q2 * mu * mu);
+        double R2v, wv, dw;    // the kernel slope, only here
+        kernel_of(P, h, dim, R2v, wv, dw);
         const double coef = ViVj * Q * dw / r;
         for (int k = 0; k < 3; k++) fv[k] = coef * xij[k];
       }

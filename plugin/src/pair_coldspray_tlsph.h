@@ -7,7 +7,29 @@
 
 #include "pair.h"
 
+#include <cmath>
 #include <vector>
+
+namespace coldspray {
+// Wendland C2 kernel (Wendland 1995), support h; normalisation 7/(pi h^2) in 2D and
+// 21/(2 pi h^3) in 3D (Dehnen & Aly 2012, Table 1).
+static inline double wendland_norm(double h, int dim)
+{
+  return (dim == 2) ? 7.0 / (M_PI * h * h) : 21.0 / (2.0 * M_PI * h * h * h);
+}
+static inline void wendland(double r, double h, int dim, double &w, double &dwdr)
+{
+  const double q = r / h;
+  if (q >= 1.0) {
+    w = dwdr = 0.0;
+    return;
+  }
+  const double a = 1.0 - q, a3 = a * a * a;
+  const double c = wendland_norm(h, dim);
+  w = c * a3 * a * (1.0 + 4.0 * q);
+  dwdr = -20.0 * c * q * a3 / h;
+}
+}    // namespace coldspray
 
 namespace LAMMPS_NS {
 
@@ -80,19 +102,25 @@ class PairColdsprayTLSPH : public Pair {
   // Body partners of each list entry, cached at every neighbour-list build (and after a
   // reference update): the reference-configuration data do not change in between, and the
   // neighbour list holds up to 8x more pairs (support + skin, other bodies) than partners.
-  // 56 bytes an entry: |X|^2 and the kernel value and slope are recomputed where they are used
-  // (kernel_of), in the expressions of the build, so they have the bits they had when stored
+  // 64 bytes an entry: |X|^2 and the kernel slope are recomputed where they are used (R2_of,
+  // kernel_of), in the expressions of the build, so they have the bits they had when stored
   // (80 bytes an entry then: issue 15 item 5, docs/benchmarks.md "Memory").
   struct Partner {
     int j;
     double X[3];    // x0_j - x0_i
     double g[3];    // kernel gradient dW/dR X/R
+    double w;       // kernel value at |X| (every force-pass entry reads it)
   };
-  std::vector<Partner> partners;    // exactly as many as there are entries (counted first)
+  std::vector<Partner> partners;    // as many as there are entries (counted first), capacity at most 8/7 of them
   // |X|^2 [m^2], kernel value W [1/m^dim] and radial derivative dW/dR [1/m^(dim+1)] of entry P
-  // of list owner i, at |X| with support r_i + r_j (radii change only at reference updates, which
-  // rebuild the cache)
-  void kernel_of(int i, const Partner &P, double &R2, double &w, double &dw) const;
+  // at |X| with support h = r_i + r_j of its owner i and partner j (radii change only at
+  // reference updates, which rebuild the cache): the expressions build_partners stored them by
+  static double R2_of(const Partner &P) { return P.X[0] * P.X[0] + P.X[1] * P.X[1] + P.X[2] * P.X[2]; }
+  static void kernel_of(const Partner &P, double h, int dim, double &R2, double &w, double &dw)
+  {
+    R2 = R2_of(P);
+    coldspray::wendland(sqrt(R2), h, dim, w, dw);
+  }
   std::vector<int> pstart;    // partners of ilist[ii]: [pstart[ii], pstart[ii+1])
   bigint partners_ncalls;     // neighbor->ncalls when the cache was built
   bool shape_dirty;           // B (inverse shape matrix) must be recomputed from the cache

@@ -28,6 +28,7 @@
 
 #include "atom.h"
 #include "comm.h"
+#include "domain.h"
 #include "memory.h"
 #include "neigh_list.h"
 #include "update.h"
@@ -71,7 +72,8 @@ void PairColdsprayTLSPH::heat_conduction(double **state, bool advance)
     memory->create(tcond, COND_FIELDS * nmax_cond, "coldspray/tlsph:tcond");
   }
   int *type = atom->type;
-  double *vfrac = atom->vfrac, *rmass = atom->rmass, *damage = atom->damage;
+  double *vfrac = atom->vfrac, *rmass = atom->rmass, *damage = atom->damage, *radius = atom->radius;
+  const int dim = domain->dimension;
   const int inum = list->inum;
   int *ilist = list->ilist;
 
@@ -87,7 +89,7 @@ void PairColdsprayTLSPH::heat_conduction(double **state, bool advance)
       const int j = P.j;
       if (!conducts(i, j)) continue;
       double R2, w, dw;
-      kernel_of(i, P, R2, w, dw);
+      kernel_of(P, radius[i] + radius[j], dim, R2, w, dw);
       const double f = -dw / sqrt(R2);
       for (int a = 0; a < 3; a++)
         for (int b = 0; b < 3; b++) {
@@ -115,7 +117,7 @@ void PairColdsprayTLSPH::heat_conduction(double **state, bool advance)
       const double kij = 2.0 * ki * kj / (ki + kj);
       // symmetric in i and j (e.M.e is even in e), so Q_j = -Q_i still holds
       double R2, w, dw;
-      kernel_of(i, P, R2, w, dw);
+      kernel_of(P, radius[i] + radius[j], dim, R2, w, dw);
       const double mi = moment_along(&tcond[COND_FIELDS * i + 1], P.X, R2);
       const double mj = moment_along(&tcond[COND_FIELDS * j + 1], P.X, R2);
       const double c = 0.5 * (1.0 / std::max(mi, 1.0 / COND_CORR_MAX) + 1.0 / std::max(mj, 1.0 / COND_CORR_MAX));
