@@ -49,25 +49,6 @@ static constexpr double HG_DAMP_MAX = 0.5;    // largest dt x viscous hourglass 
 // values per partner entry in the threaded force pass (force_pass: pair_terms)
 static constexpr int NPAIRBUF = 11;
 
-// Wendland C2 kernel (Wendland 1995), support h; normalisation 7/(pi h^2) in 2D and
-// 21/(2 pi h^3) in 3D (Dehnen & Aly 2012, Table 1).
-static inline double wendland_norm(double h, int dim)
-{
-  return (dim == 2) ? 7.0 / (M_PI * h * h) : 21.0 / (2.0 * M_PI * h * h * h);
-}
-static inline void wendland(double r, double h, int dim, double &w, double &dwdr)
-{
-  const double q = r / h;
-  if (q >= 1.0) {
-    w = dwdr = 0.0;
-    return;
-  }
-  const double a = 1.0 - q, a3 = a * a * a;
-  const double c = wendland_norm(h, dim);
-  w = c * a3 * a * (1.0 + 4.0 * q);
-  dwdr = -20.0 * c * q * a3 / h;
-}
-
 // Hourglass error of a pair along its current vector: (T X - b) . x_ij. With T = F, b = x_ij it
 // is the deviation of the pair from the smooth field; with T = Fdot, b = v_ij its rate.
 static inline double error_along(const double *T, const double *X, const double *b, const double *xij)
@@ -78,7 +59,7 @@ static inline double error_along(const double *T, const double *X, const double 
 }
 
 PairColdsprayTLSPH::PairColdsprayTLSPH(LAMMPS *lmp) :
-    Pair(lmp), refupdate_strain(0.0), cfl_visc(1.2), update_pending(0), nmax(0), Fdef(nullptr), Mfor(nullptr),
+    Pair(lmp), refupdate_strain(0.0), cfl_visc(1.2), update_pending(0), nmax(0), nmax_lcur(0), Fdef(nullptr), Mfor(nullptr),
     Bmat(nullptr), Fdot(nullptr), Lcur(nullptr), valid(nullptr), hgrate(nullptr), qmises(nullptr), hgstiff(nullptr), dtcfl(BIG), maxrad(0.0), maxrad0(0.0), support_growth(1.0), comm_mode(0), fixint(nullptr),
     nupdates(0), partners_ncalls(-1), shape_dirty(true), hg_viscous(2), visc_pairwise(0), visc_heat(0),
     friction_heat(1), hg_current(0), hg_flow(0.0), hg_damage(0), hg_tangent(0), ref_stretch(0), ref_per_body(0), maxmol(0), nthreads(1),
@@ -354,44 +335,58 @@ double PairColdsprayTLSPH::tangent_shear_ratio(const Material &M, const double *
 // Damping constant c_ij [N s/m] of the viscous hourglass control of a pair (before the intact
 // factor and the damper limit): alpha rho c V_i V_j W(R) / R, with pair means of alpha, rho, c.
 // One definition for the force and for the rate bound hgrate, so the bound matches the force.
-double PairColdsprayTLSPH::viscous_hg_coefficient(int i, int j, const Partner &P, bool capped) const
+double PairColdsprayTLSPH::viscous_hg_coefficient(int i, int j, double w, double R2, bool capped) const
 {
   const Material &Mi = mat[atom->type[i]], &Mj = mat[atom->type[j]];
   const double *vfrac = atom->vfrac, *rmass = atom->rmass;
   const double alpha = capped ? 0.5 * (Mi.hg + Mj.hg) : 0.5 * (Mi.hgv + Mj.hgv);
   const double rho = 0.5 * (rmass[i] / vfrac[i] + rmass[j] / vfrac[j]);
   const double c = 0.5 * (Mi.cwave + Mj.cwave);
-  return alpha * rho * c * vfrac[i] * vfrac[j] * P.w / sqrt(P.R2);
+  return alpha * rho * c * vfrac[i] * vfrac[j] * w / sqrt(R2);
 }
 
 void PairColdsprayTLSPH::grow_work()
 {
-  if (atom->nmax <= nmax) return;
-  nmax = atom->nmax;
-  memory->destroy(Fdef);
-  memory->destroy(Mfor);
-  memory->destroy(Bmat);
-  memory->destroy(Fdot);
-  memory->destroy(Lcur);
-  memory->destroy(valid);
-  memory->destroy(hgrate);
-  memory->destroy(qmises);
-  memory->destroy(hgstiff);
-  memory->create(valid, nmax, "coldspray/tlsph:valid");
-  memory->create(hgstiff, nmax, "coldspray/tlsph:hgstiff");
-  memory->create(hgrate, nmax, "coldspray/tlsph:hgrate");
-  memory->create(qmises, nmax, "coldspray/tlsph:qmises");
-  memory->create(Fdef, nmax, 9, "coldspray/tlsph:F");
-  memory->create(Mfor, nmax, 9, "coldspray/tlsph:M");
-  memory->create(Bmat, nmax, 9, "coldspray/tlsph:B");
-  memory->create(Fdot, nmax, 9, "coldspray/tlsph:Fdot");
-  memory->create(Lcur, nmax, 9, "coldspray/tlsph:L");
-  shape_dirty = true;    // B was held per local index
+  // Rows for this step's owned particles and ghosts (nothing indexes past them), with 1/16 to
+  // spare for ghost counts that vary between rebuilds; not atom->nmax, which LAMMPS grows in
+  // steps of 16384 (45 % more rows than particles at seed-3d's 8 per diameter). The count of
+  // ghosts changes only where the neighbour lists are rebuilt, and so is the partner cache, so
+  // a regrow never adds a shape rebuild.
+  const int nall = atom->nlocal + atom->nghost;
+  if (nall > nmax) {
+    nmax = nall + nall / 16;
+    memory->destroy(Fdef);
+    memory->destroy(Mfor);
+    memory->destroy(Bmat);
+    memory->destroy(Fdot);
+    memory->destroy(valid);
+    memory->destroy(hgrate);
+    memory->destroy(qmises);
+    memory->destroy(hgstiff);
+    memory->create(valid, nmax, "coldspray/tlsph:valid");
+    memory->create(hgstiff, nmax, "coldspray/tlsph:hgstiff");
+    memory->create(hgrate, nmax, "coldspray/tlsph:hgrate");
+    memory->create(qmises, nmax, "coldspray/tlsph:qmises");
+    memory->create(Fdef, nmax, 9, "coldspray/tlsph:F");
+    memory->create(Mfor, nmax, 9, "coldspray/tlsph:M");
+    memory->create(Bmat, nmax, 9, "coldspray/tlsph:B");
+    memory->create(Fdot, nmax, 9, "coldspray/tlsph:Fdot");
+    shape_dirty = true;    // B was held per local index
+  }
+  // L is read only with hgframe current (force pass, forward comm)
+  const int lrows = hg_current ? nmax : 0;
+  if (lrows != nmax_lcur) {
+    memory->destroy(Lcur);
+    if (lrows > 0) memory->create(Lcur, lrows, 9, "coldspray/tlsph:L");
+    nmax_lcur = lrows;
+  }
 }
 
 // Cache the body partners of every list entry: same molecule ID, within the kernel support
 // r_i + r_j in the reference configuration. Valid until the next neighbour-list build (local
-// and ghost indices are stable in between) or reference update.
+// and ghost indices are stable in between) or reference update. The entries of each row are
+// counted first and the cache allocated at that size: filled by push_back it held up to twice
+// the entries, and three times while it grew (the peak memory of a case).
 void PairColdsprayTLSPH::build_partners()
 {
   double **x0 = atom->x0;
@@ -402,50 +397,58 @@ void PairColdsprayTLSPH::build_partners()
   const int inum = list->inum;
   int *ilist = list->ilist, *numneigh = list->numneigh, **firstneigh = list->firstneigh;
 
-  // the partners of rows [lo, hi) appended to `out`, pstart[ii] relative to its start
-  auto rows = [&](int lo, int hi, std::vector<Partner> &out) {
-  for (int ii = lo; ii < hi; ii++) {
-    const int i = ilist[ii];
-    pstart[ii] = (int) out.size();
-    int *jlist = firstneigh[i];
-    for (int jj = 0; jj < numneigh[i]; jj++) {
-      const int j = jlist[jj] & NEIGHMASK;
-      if (molecule[i] != molecule[j]) continue;
-      Partner P;
-      P.j = j;
-      P.X[0] = x0[j][0] - x0[i][0];
-      P.X[1] = x0[j][1] - x0[i][1];
-      P.X[2] = x0[j][2] - x0[i][2];
-      if (periodic) domain->minimum_image(FLERR, P.X);
-      P.R2 = P.X[0] * P.X[0] + P.X[1] * P.X[1] + P.X[2] * P.X[2];
-      const double h = radius[i] + radius[j];
-      if (P.R2 >= h * h || P.R2 <= 0.0) continue;
-      const double R = sqrt(P.R2);
-      wendland(R, h, dim, P.w, P.dw);
-      for (int k = 0; k < 3; k++) P.g[k] = P.dw * P.X[k] / R;
-      out.push_back(P);
-    }
-  }
+  // list entry (i, j) is a partner: same body, 0 < |X| < r_i + r_j; P.j and P.X set
+  auto partner = [&](int i, int j, Partner &P) {
+    if (molecule[i] != molecule[j]) return false;
+    P.j = j;
+    P.X[0] = x0[j][0] - x0[i][0];
+    P.X[1] = x0[j][1] - x0[i][1];
+    P.X[2] = x0[j][2] - x0[i][2];
+    if (periodic) domain->minimum_image(FLERR, P.X);
+    const double R2 = P.X[0] * P.X[0] + P.X[1] * P.X[1] + P.X[2] * P.X[2];
+    const double h = radius[i] + radius[j];
+    return !(R2 >= h * h || R2 <= 0.0);
   };
-  partners.clear();
-  pstart.assign(inum + 1, 0);
-  if (nthreads > 1 && !periodic) {
-    // one block of consecutive rows per thread, joined in block order: the one-thread list
-    const int nb = nthreads;
-    std::vector<std::vector<Partner>> part(nb);
-    std::vector<size_t> off(nb + 1, 0);
-#pragma omp parallel for num_threads(nthreads) schedule(static, 1)
-    for (int b = 0; b < nb; b++) rows((int) ((long) inum * b / nb), (int) ((long) inum * (b + 1) / nb), part[b]);
-    for (int b = 0; b < nb; b++) off[b + 1] = off[b] + part[b].size();
-    partners.resize(off[nb]);
-#pragma omp parallel for num_threads(nthreads) schedule(static, 1)
-    for (int b = 0; b < nb; b++) {
-      std::copy(part[b].begin(), part[b].end(), partners.begin() + off[b]);
-      for (int ii = (int) ((long) inum * b / nb); ii < (int) ((long) inum * (b + 1) / nb); ii++) pstart[ii] += (int) off[b];
+  // count (fill = false: pstart[ii + 1] = partners of row ii) or fill rows [lo, hi)
+  auto rows = [&](int lo, int hi, bool fill) {
+    for (int ii = lo; ii < hi; ii++) {
+      const int i = ilist[ii];
+      int *jlist = firstneigh[i];
+      int n = 0;
+      Partner *out = fill ? partners.data() + pstart[ii] : nullptr;
+      for (int jj = 0; jj < numneigh[i]; jj++) {
+        Partner P;
+        if (!partner(i, jlist[jj] & NEIGHMASK, P)) continue;
+        if (fill) {
+          double R2, w, dw;
+          kernel_of(P, radius[i] + radius[P.j], dim, R2, w, dw);
+          const double R = sqrt(R2);
+          for (int k = 0; k < 3; k++) P.g[k] = dw * P.X[k] / R;
+          P.w = w;
+          out[n] = P;
+        }
+        n++;
+      }
+      if (!fill) pstart[ii + 1] = n;
     }
-  } else
-    rows(0, inum, partners);
-  pstart[inum] = (int) partners.size();
+  };
+  pstart.assign(inum + 1, 0);
+  // one block of consecutive rows per thread (minimum_image is not for threads)
+  const int nb = (nthreads > 1 && !periodic) ? nthreads : 1;
+  auto blocks = [&](bool fill) {
+#pragma omp parallel for num_threads(nb) schedule(static, 1)
+    for (int b = 0; b < nb; b++) rows((int) ((long) inum * b / nb), (int) ((long) inum * (b + 1) / nb), fill);
+  };
+  blocks(false);
+  for (int ii = 0; ii < inum; ii++) pstart[ii + 1] += pstart[ii];
+  // The cache keeps its memory when the new count fills it to within 1/8 (most rebuilds: no new
+  // pages); otherwise it is freed before the new one is allocated at its exact size (both at
+  // once would double the peak) and so also gives back memory when the count fell.
+  const size_t nent = pstart[inum];
+  if (nent > partners.capacity() || nent < partners.capacity() - partners.capacity() / 8)
+    std::vector<Partner>().swap(partners);
+  partners.resize(nent);
+  blocks(true);
   partners_ncalls = neighbor->ncalls;
   shape_dirty = true;
   gather_dirty = true;
@@ -549,20 +552,22 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
 
   // The shape matrix A_i and its inverse B_i depend only on reference data (X, V0), so they
   // are computed when the partner cache is (re)built and kept until the next build.
+  // The sums of F and Fdot of an owned particle are taken in its rows of Fdef and Fdot, which
+  // finish() then turns into F and Fdot (no step reads the old ones in between).
   const bool shape = shape_dirty;
   const bool threaded = nthreads > 1;
   if (threaded) {
     // zeroed per particle by the gather below
     if (shape) shapeA.resize(9 * (size_t) nlocal);
-    sumF.resize(9 * (size_t) nlocal);
-    sumFdot.resize(9 * (size_t) nlocal);
     if (gather_dirty) build_gather();
   } else {
     if (shape) shapeA.assign(9 * (size_t) nlocal, 0.0);
-    sumF.assign(9 * (size_t) nlocal, 0.0);
-    sumFdot.assign(9 * (size_t) nlocal, 0.0);
+    if (nlocal > 0) {
+      std::fill(Fdef[0], Fdef[0] + 9 * (size_t) nlocal, 0.0);
+      std::fill(Fdot[0], Fdot[0] + 9 * (size_t) nlocal, 0.0);
+    }
   }
-  double *A = shapeA.data(), *Fs = sumF.data(), *Fds = sumFdot.data();
+  double *A = shapeA.data();
 
   const int inum = list->inum;
   int *ilist = list->ilist;
@@ -577,24 +582,30 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
     const double vij[3] = {vest[j][0] - vest[i][0], vest[j][1] - vest[i][1], vest[j][2] - vest[i][2]};
     if (to_i) {
       if (shape) t_add_outer(&A[9 * i], vfrac[j], P.X, P.g);
-      t_add_outer(&Fs[9 * i], vfrac[j], xij, P.g);
-      t_add_outer(&Fds[9 * i], vfrac[j], vij, P.g);
+      t_add_outer(Fdef[i], vfrac[j], xij, P.g);
+      t_add_outer(Fdot[i], vfrac[j], vij, P.g);
     }
     if (to_j) {
       if (shape) t_add_outer(&A[9 * j], vfrac[i], P.X, P.g);
-      t_add_outer(&Fs[9 * j], vfrac[i], xij, P.g);
-      t_add_outer(&Fds[9 * j], vfrac[i], vij, P.g);
+      t_add_outer(Fdef[j], vfrac[i], xij, P.g);
+      t_add_outer(Fdot[j], vfrac[i], vij, P.g);
     }
   };
-  // F = (sum) B and Fdot = (sum) B of particle i once its sums are complete; L = Fdot F^-1
+  // F = (sum) B and Fdot = (sum) B of particle i once its sums (in Fdef[i], Fdot[i]) are
+  // complete; L = Fdot F^-1 (only with hgframe current: nothing else reads it)
   auto finish = [&](int i) {
     valid[i] = 0.0;
     if (state[i][ST_NPART] == 0) {
       t_identity(Fdef[i]);
       t_zero(Fdot[i]);
     } else {
-      t_mul(&Fs[9 * i], Bmat[i], Fdef[i]);
-      t_mul(&Fds[9 * i], Bmat[i], Fdot[i]);
+      double Fs[9], Fds[9];
+      for (int k = 0; k < 9; k++) {
+        Fs[k] = Fdef[i][k];
+        Fds[k] = Fdot[i][k];
+      }
+      t_mul(Fs, Bmat[i], Fdef[i]);
+      t_mul(Fds, Bmat[i], Fdot[i]);
       if (dim == 2) {
         Fdef[i][2] = Fdef[i][5] = Fdef[i][6] = Fdef[i][7] = 0.0;
         Fdef[i][8] = 1.0;
@@ -604,13 +615,13 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
       double Finv[9];
       if (t_det(Fdef[i]) >= 1.0e-3 && t_inverse(Fdef[i], Finv, 1.0e-14)) {
         valid[i] = 1.0;
-        t_mul(Fdot[i], Finv, Lcur[i]);
+        if (hg_current) t_mul(Fdot[i], Finv, Lcur[i]);
       } else {
         t_identity(Fdef[i]);
         t_zero(Fdot[i]);
       }
     }
-    if (valid[i] == 0.0) t_zero(Lcur[i]);
+    if (hg_current && valid[i] == 0.0) t_zero(Lcur[i]);
   };
   if (threaded) {
     // the blocks of the force pass (rblock, xlist in the header): each block on one thread adds
@@ -619,8 +630,8 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
     // blocks: every sum in entry order, bit-identical to one thread
     auto zero = [&](int i) {
       if (shape) t_zero(&A[9 * i]);
-      t_zero(&Fs[9 * i]);
-      t_zero(&Fds[9 * i]);
+      t_zero(Fdef[i]);
+      t_zero(Fdot[i]);
     };
     // side entry g of particle i (its owner's row in another block): the partner's half only
     auto side = [&](int g) { entry(gowner[g], gentry[g], false, true); };
@@ -671,10 +682,16 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
       for (int i = 0; i < nlocal; i++) {
         hgrate[i] = 0.0;
         in_entry_order(
-            i, [&](int kp) { np[i]++; hgrate[i] += viscous_hg_coefficient(i, partners[kp].j, partners[kp]) / rmass[i]; },
+            i,
+            [&](int kp) {
+              np[i]++;
+              const Partner &P = partners[kp];
+              hgrate[i] += viscous_hg_coefficient(i, P.j, P.w, R2_of(P)) / rmass[i];
+            },
             [&](int g) {
               np[i]++;
-              hgrate[i] += viscous_hg_coefficient(gowner[g], i, partners[gentry[g]]) / rmass[i];
+              const Partner &P = partners[gentry[g]];
+              hgrate[i] += viscous_hg_coefficient(gowner[g], i, P.w, R2_of(P)) / rmass[i];
             });
       }
     } else {
@@ -684,7 +701,7 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
         for (int k = pstart[ii]; k < pstart[ii + 1]; k++) {
           const Partner &P = partners[k];
           const int j = P.j;
-          const double cij = viscous_hg_coefficient(i, j, P);
+          const double cij = viscous_hg_coefficient(i, j, P.w, R2_of(P));
           np[i]++;
           hgrate[i] += cij / rmass[i];
           if (j < nlocal) {
@@ -716,6 +733,8 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
       state[i][ST_NPART] = np[i];
     }
     shape_dirty = false;
+    // A is scratch of the rebuild (B is kept): its 9 doubles per particle go back until the next
+    std::vector<double>().swap(shapeA);
   }
 
   if (!(threaded && !shape)) {
@@ -1000,6 +1019,7 @@ void PairColdsprayTLSPH::force_pass(double **state, bool advance)
   double *vfrac = atom->vfrac, *radius = atom->radius, *rmass = atom->rmass;
   int *type = atom->type;
   const int nlocal = atom->nlocal;
+  const int dim = domain->dimension;
   const double dt = update->dt;
   double **chan = fixint->chan;
 
@@ -1013,7 +1033,7 @@ void PairColdsprayTLSPH::force_pass(double **state, bool advance)
       const Partner &P = partners[kp];
       const int j = P.j;
       const double *X = P.X;
-      const double R2 = P.R2, w = P.w, dw = P.dw;
+      const double R2 = R2_of(P), w = P.w;
       const double h = radius[i] + radius[j];
       const Material &Mj = mat[type[j]];
       const double *g = P.g;
@@ -1055,7 +1075,7 @@ void PairColdsprayTLSPH::force_pass(double **state, bool advance)
           // (tests/test_plugin_hourglass_fields.py).
           const double ri = hg_current ? error_along(Lcur[i], xij, vij, xij) : error_along(Fdot[i], X, vij, xij);
           const double rj = hg_current ? error_along(Lcur[j], xij, vij, xij) : error_along(Fdot[j], X, vij, xij);
-          coef = -0.5 * intact * viscous_hg_coefficient(i, j, P, false) * (ri + rj) / (r * r);
+          coef = -0.5 * intact * viscous_hg_coefficient(i, j, w, R2, false) * (ri + rj) / (r * r);
           // Tangent stiffness: in a yielding particle an hourglass mode is resisted by the
           // elastic-plastic shear modulus G_ep = G H / (3G + H), not by G, so its critical damping
           // scales with sqrt(rho G_ep), not with rho c: the wave speed is scaled by sqrt(G_ep / G).
@@ -1088,7 +1108,7 @@ void PairColdsprayTLSPH::force_pass(double **state, bool advance)
           // mode is removed within one step, the most an explicit damper can do.
           const double rate = dt * std::max(hgrate[i], hgrate[j]);
           const double cap = (rate > HG_DAMP_MAX) ? HG_DAMP_MAX / rate : 1.0;
-          coef = -0.5 * cap * intact * viscous_hg_coefficient(i, j, P) * (ri + rj) / (r * r);
+          coef = -0.5 * cap * intact * viscous_hg_coefficient(i, j, w, R2) * (ri + rj) / (r * r);
         } else {
           const double di = error_along(Fdef[i], X, xij, xij) / r, dj = error_along(Fdef[j], X, xij, xij) / r;
           const double Eav = 0.5 * (Mi.E + Mj.E);
@@ -1108,6 +1128,8 @@ void PairColdsprayTLSPH::force_pass(double **state, bool advance)
         const double rho = 0.5 * (rmass[i] / vfrac[i] + rmass[j] / vfrac[j]);
         const double c = 0.5 * (Mi.cwave + Mj.cwave);
         const double Q = rho * (-q1 * c * mu + q2 * mu * mu);
+        double R2v, wv, dw;    // the kernel slope, only here
+        kernel_of(P, h, dim, R2v, wv, dw);
         const double coef = ViVj * Q * dw / r;
         for (int k = 0; k < 3; k++) fv[k] = coef * xij[k];
       }
@@ -1361,8 +1383,8 @@ double PairColdsprayTLSPH::memory_usage()
   const double gather = (double) (gown.capacity() + gstart.capacity() + gsplit.capacity() + gentry.capacity()) *
           sizeof(int) + (double) gowner.capacity() * sizeof(int) + (double) xbuf.capacity() * sizeof(double) +
       (double) (xidx.capacity() + xlist.capacity() + xown.capacity() + xbefore.capacity() + xafter.capacity() + pblock.capacity()) * sizeof(int);
-  return 49.0 * nmax * sizeof(double) +
-      (double) partners.capacity() * sizeof(Partner) + 3.0 * shapeA.capacity() * sizeof(double) + gather;
+  return 40.0 * nmax * sizeof(double) + 9.0 * nmax_lcur * sizeof(double) + (double) partners.capacity() * sizeof(Partner) +
+      (double) shapeA.capacity() * sizeof(double) + gather;
 }
 
 void *PairColdsprayTLSPH::extract(const char *name, int &dim)

@@ -7,7 +7,29 @@
 
 #include "pair.h"
 
+#include <cmath>
 #include <vector>
+
+namespace coldspray {
+// Wendland C2 kernel (Wendland 1995), support h; normalisation 7/(pi h^2) in 2D and
+// 21/(2 pi h^3) in 3D (Dehnen & Aly 2012, Table 1).
+static inline double wendland_norm(double h, int dim)
+{
+  return (dim == 2) ? 7.0 / (M_PI * h * h) : 21.0 / (2.0 * M_PI * h * h * h);
+}
+static inline void wendland(double r, double h, int dim, double &w, double &dwdr)
+{
+  const double q = r / h;
+  if (q >= 1.0) {
+    w = dwdr = 0.0;
+    return;
+  }
+  const double a = 1.0 - q, a3 = a * a * a;
+  const double c = wendland_norm(h, dim);
+  w = c * a3 * a * (1.0 + 4.0 * q);
+  dwdr = -20.0 * c * q * a3 / h;
+}
+}    // namespace coldspray
 
 namespace LAMMPS_NS {
 
@@ -60,11 +82,12 @@ class PairColdsprayTLSPH : public Pair {
   double cfl_visc;            // weight of q1 in the CFL estimate (Monaghan 1992: 1.2)
   double refupdate_strain;    // update reference when max |F - I| exceeds this (0 = never)
   int update_pending;
-  int nmax;
+  int nmax, nmax_lcur;
   double **Fdef, **Mfor;      // deformation gradient, P*B^T (ghosts via forward comm)
   double **Bmat;              // owned only
   double **Fdot;              // owned; ghosts via forward comm (viscous hourglass)
-  double **Lcur;              // velocity gradient Fdot F^-1 (ghosts too): hourglass rate in the current frame
+  double **Lcur;              // velocity gradient Fdot F^-1 (ghosts too): hourglass rate in the current frame;
+                              // allocated (nmax_lcur rows) only with hgframe current
   double *valid;              // 1: supported particle with a usable F; 0: detached (ghosts too)
   double *hgrate;             // viscous hourglass damping rate bound [1/s] (ghosts too)
   double *qmises;             // von Mises stress of the step [Pa] (ghosts too): flow-stress bound of hgflow
@@ -79,13 +102,25 @@ class PairColdsprayTLSPH : public Pair {
   // Body partners of each list entry, cached at every neighbour-list build (and after a
   // reference update): the reference-configuration data do not change in between, and the
   // neighbour list holds up to 8x more pairs (support + skin, other bodies) than partners.
+  // 64 bytes an entry: |X|^2 and the kernel slope are recomputed where they are used (R2_of,
+  // kernel_of), in the expressions of the build, so they have the bits they had when stored
+  // (80 bytes an entry then: issue 15 item 5, docs/benchmarks.md "Memory").
   struct Partner {
     int j;
     double X[3];    // x0_j - x0_i
     double g[3];    // kernel gradient dW/dR X/R
-    double R2, w, dw;    // |X|^2, kernel value and radial derivative at |X|
+    double w;       // kernel value at |X| (every force-pass entry reads it)
   };
-  std::vector<Partner> partners;
+  std::vector<Partner> partners;    // as many as there are entries (counted first), capacity at most 8/7 of them
+  // |X|^2 [m^2], kernel value W [1/m^dim] and radial derivative dW/dR [1/m^(dim+1)] of entry P
+  // at |X| with support h = r_i + r_j of its owner i and partner j (radii change only at
+  // reference updates, which rebuild the cache): the expressions build_partners stored them by
+  static double R2_of(const Partner &P) { return P.X[0] * P.X[0] + P.X[1] * P.X[1] + P.X[2] * P.X[2]; }
+  static void kernel_of(const Partner &P, double h, int dim, double &R2, double &w, double &dw)
+  {
+    R2 = R2_of(P);
+    coldspray::wendland(sqrt(R2), h, dim, w, dw);
+  }
   std::vector<int> pstart;    // partners of ilist[ii]: [pstart[ii], pstart[ii+1])
   bigint partners_ncalls;     // neighbor->ncalls when the cache was built
   bool shape_dirty;           // B (inverse shape matrix) must be recomputed from the cache
@@ -105,7 +140,7 @@ class PairColdsprayTLSPH : public Pair {
   int ref_per_body;           // 1: update only the bodies (molecule IDs) past the threshold; 0: all
   tagint maxmol;              // largest molecule ID
   std::vector<char> body_due;    // body (molecule ID) awaits a reference update
-  std::vector<double> shapeA, sumF, sumFdot;    // per-owned-atom 3x3 sums of the deformation pass
+  std::vector<double> shapeA;    // per-owned-atom 3x3 sum of a shape rebuild (F's and Fdot's are taken in Fdef, Fdot)
 
   // OpenMP threads (plugin/README.md, "Threads"). With more than one thread every partner sum
   // takes its entries in ascending entry order, the order in which the one-thread scatter adds
@@ -141,7 +176,7 @@ class PairColdsprayTLSPH : public Pair {
 
   void allocate();
   void build_partners();
-  double viscous_hg_coefficient(int i, int j, const Partner &P, bool capped = true) const;
+  double viscous_hg_coefficient(int i, int j, double w, double R2, bool capped = true) const;
   double tangent_shear_ratio(const Material &M, const double *st) const;
   void grow_work();
   void deformation_pass(double **state);
