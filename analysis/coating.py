@@ -22,6 +22,8 @@ import numpy as np
 
 from coldspray.workflow.deposition_store import read_deposit
 
+from .strict_json import clean
+
 COATING, REBOUNDED, ERODED = 2, 3, 4  # workflow/deposition_runner fates
 
 
@@ -146,7 +148,17 @@ def open_coating(folder) -> Coating:
     return Coating(read_deposit(Path(folder) / "deposit.h5"))
 
 
+def _fmt(v, spec: str = ".3f", none: str = "none (no coating)") -> str:
+    return none if v is None else format(v, spec)
+
+
 def summary(c: Coating, cells: int = 100) -> dict:
+    """The deposition's figures for summary.json and the report; undefined values (NaN: no
+    coating, an empty height bin) are None, null in the file."""
+    return clean(_summary(c, cells))
+
+
+def _summary(c: Coating, cells: int) -> dict:
     xs, ys, t = c.thickness_map(cells)
     a = c.data["attrs"]
     return {
@@ -246,14 +258,14 @@ def write_report(folder: Path, summ: dict, figs: list[Path]) -> Path:
     rows = []
     de = summ["deposition_efficiency"]
     rows += [f"<tr><td>deposition efficiency, {html.escape(k)}</td><td>{v:.3f}</td></tr>" for k, v in de.items()]
-    rows += [f"<tr><td>coating mass fraction, {html.escape(k)}</td><td>{v:.3f}</td></tr>"
+    rows += [f"<tr><td>coating mass fraction, {html.escape(k)}</td><td>{_fmt(v)}</td></tr>"
              for k, v in summ["coating_composition"]["mass_fraction"].items()]
     mb = summ["mass_balance"]
     rows.append(f"<tr><td>mass balance: fed = coating + rebounded + eroded, relative error</td>"
                 f"<td>{mb['relative_error']:.2e}</td></tr>")
     rows.append(f"<tr><td>mean / max thickness [um]</td><td>{summ['thickness_m']['mean'] * 1e6:.1f} / "
                 f"{summ['thickness_m']['max'] * 1e6:.1f}</td></tr>")
-    rows.append(f"<tr><td>porosity (estimate, splat caps)</td><td>{summ['porosity_estimate']:.3f}</td></tr>")
+    rows.append(f"<tr><td>porosity (estimate, splat caps)</td><td>{_fmt(summ['porosity_estimate'])}</td></tr>")
     rows.append(f"<tr><td>outcome table</td><td>{html.escape(summ['outcomes']['source'])}; "
                 f"{html.escape(summ['outcomes']['resolution'])}</td></tr>")
     imgs = "".join(f"<h3>{html.escape(p.stem)}</h3><img src='data:image/png;base64,"
@@ -270,5 +282,5 @@ def write_report(folder: Path, summ: dict, figs: list[Path]) -> Path:
 
 def write_summary(folder: Path, summ: dict) -> Path:
     p = Path(folder) / "summary.json"
-    p.write_text(json.dumps(summ, indent=2, default=float))
+    p.write_text(json.dumps(clean(summ), indent=2, default=float, allow_nan=False))
     return p

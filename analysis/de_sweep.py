@@ -11,6 +11,8 @@ import html
 import json
 from pathlib import Path
 
+from .strict_json import clean
+
 
 def gather(runs: list[tuple[float, str, dict]], study_name: str, digest: str) -> dict:
     """runs: (mean velocity [m/s], run folder name, that run's summary) in any order."""
@@ -60,7 +62,7 @@ def write(folder: Path, summ: dict) -> tuple[Path, Path, Path]:
     """summary.json, figures/de_vs_velocity.png and report.html in folder."""
     folder = Path(folder)
     js = folder / "summary.json"
-    js.write_text(json.dumps(summ, indent=2, default=float))
+    js.write_text(json.dumps(clean(summ), indent=2, default=float, allow_nan=False))
     fig = figure(summ, folder / "figures" / "de_vs_velocity.png")
     de = summ["de_against_mean_velocity"]
     keys = [k for k in de if k != "mean_velocity_m_per_s"]

@@ -8,7 +8,6 @@ the peak temperature on the stock engine) are written as null, so that the file 
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +20,7 @@ from .energy import INTERNAL, channel_sum, channels, energy_balance_error, hourg
 from .particles import REBOUND_FRACTION, case_outcome
 from .recovery import DEFAULT_WINDOW, recovery_curve, recovery_table
 from .sources import Results
+from .strict_json import clean, num
 
 SCHEMA_VERSION = 1
 FILENAME = "summary.json"
@@ -51,14 +51,6 @@ def units_map(energy_unit: str) -> dict[str, str]:
     }
 
 
-def _num(x):
-    """JSON-safe number: NaN and infinities become null."""
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
 def build_summary(res: Results, *, window: float = DEFAULT_WINDOW, rise: float = 0.5,
                   outcomes: dict | None = None, damage: dict | None = None) -> dict:
     """The summary.json content of a loaded study (analysis.sources.Results) as a dict."""
@@ -82,18 +74,18 @@ def build_summary(res: Results, *, window: float = DEFAULT_WINDOW, rise: float =
     cases = []
     for c in sorted(res.cases, key=lambda c: c.velocity):
         entry = {"velocity": c.velocity, "status": c.status, "cause": c.cause or "",
-                 "end_time": _num(c.end_time), "wall_time": _num(c.wall_time)}
+                 "end_time": num(c.end_time), "wall_time": num(c.wall_time)}
         if c in ok:
             entry.update(_case_numbers(c, window))
             o = outcomes.get(c.velocity)
-            entry["crater_depth"] = _num(o.crater_depth) if o else None
+            entry["crater_depth"] = num(o.crater_depth) if o else None
             entry["particles"] = [_particle(p) for p in o.particles] if o else []
             d = damage.get(c.velocity)
             entry["substrate_failed"] = None if d is None else {
                 "total": d.failed, "near_held_layers": d.near_bottom, "near_sides": d.near_sides,
                 "substrate_particles": d.substrate}
-            entry["erosion"] = _clean(windows.case_entry(ero.get(c.velocity), states.get(c.velocity)))
-            entry["damage_cutoff"] = _clean(damage_cutoff.summary_entry(cutoffs.get(c.velocity)))
+            entry["erosion"] = clean(windows.case_entry(ero.get(c.velocity), states.get(c.velocity)))
+            entry["damage_cutoff"] = clean(damage_cutoff.summary_entry(cutoffs.get(c.velocity)))
         cases.append(entry)
     flags = (review.window_flags(w, v) + review.boundary_flags(damage)
              + review.approaching_flags(ok) + review.dominance_flags(ok)
@@ -140,12 +132,12 @@ def build_summary(res: Results, *, window: float = DEFAULT_WINDOW, rise: float =
         },
         "recovery_window": window,
         "window": None if w is None else {
-            "lower": _num(w.lower), "upper": _num(w.upper), "open_low": bool(w.open_low),
-            "open_high": bool(w.open_high), "flat": bool(w.flat), "v_min": _num(w.v_min),
-            "r_min": _num(w.r_min), "threshold": _num(w.threshold), "rise": _num(w.rise),
+            "lower": num(w.lower), "upper": num(w.upper), "open_low": bool(w.open_low),
+            "open_high": bool(w.open_high), "flat": bool(w.flat), "v_min": num(w.v_min),
+            "r_min": num(w.r_min), "threshold": num(w.threshold), "rise": num(w.rise),
             "statistic": "mean", "points_inside": review.points_inside(w, v), "notes": list(w.notes)},
         "erosion_velocity": windows.nested(v_er),
-        "windows": _clean(windows.window_section(crit, v_er, w, study, max(v) if len(v) else float("nan"))),
+        "windows": clean(windows.window_section(crit, v_er, w, study, max(v) if len(v) else float("nan"))),
         "flags": flags,
         "cases": cases,
     }
@@ -155,7 +147,7 @@ def _case_numbers(c, window: float) -> dict:
     e = c.energy["total"]
     e0 = float(e["ALLKE"][0]) if "ALLKE" in e else float("nan")
     allie = float(internal_energy(c)[-1])
-    end = {g: {ch: _num(c.energy[g][ch][-1]) for ch in channels(c, g)}
+    end = {g: {ch: num(c.energy[g][ch][-1]) for ch in channels(c, g)}
            for g in sorted(c.energy, key=lambda g: (g != "total", g))}
 
     def last(ch):
@@ -163,40 +155,29 @@ def _case_numbers(c, window: float) -> dict:
 
     shares = review.alse_shares(c)
     return {
-        "E0": _num(e0),
+        "E0": num(e0),
         "energy": end,
-        "channel_sum": _num(channel_sum(c)[-1]),
-        "ETOTAL": _num(last("ETOTAL")) if "ETOTAL" in e else None,
-        "ALLIE": _num(allie),
-        "recovery": {g: {"end": _num(s.end), "mean": _num(s.mean), "min": _num(s.min), "max": _num(s.max),
-                         "t_start": _num(s.t_start), "t_end": _num(s.t_end)}
+        "channel_sum": num(channel_sum(c)[-1]),
+        "ETOTAL": num(last("ETOTAL")) if "ETOTAL" in e else None,
+        "ALLIE": num(allie),
+        "recovery": {g: {"end": num(s.end), "mean": num(s.mean), "min": num(s.min), "max": num(s.max),
+                         "t_start": num(s.t_start), "t_end": num(s.t_end)}
                      for g, s in recovery_table(c, window).items()},
-        "ALLVD_over_E0": _num(last("ALLVD") / e0) if e0 > 0 else None,
-        "ALLAE_over_E0": _num(last("ALLAE") / e0) if e0 > 0 else None,
-        "ALLAE_over_ALLIE": _num(hourglass_ratio(c)),
-        "numerical_share": _num((last("ALLVD") + last("ALLAE")) / e0) if e0 > 0 else None,
-        "ALLSE_share": {g: _num(s) for g, s in shares.items()},
-        "energy_balance_error": _num(energy_balance_error(c)),
+        "ALLVD_over_E0": num(last("ALLVD") / e0) if e0 > 0 else None,
+        "ALLAE_over_E0": num(last("ALLAE") / e0) if e0 > 0 else None,
+        "ALLAE_over_ALLIE": num(hourglass_ratio(c)),
+        "numerical_share": num((last("ALLVD") + last("ALLAE")) / e0) if e0 > 0 else None,
+        "ALLSE_share": {g: num(s) for g, s in shares.items()},
+        "energy_balance_error": num(energy_balance_error(c)),
     }
 
 
-def _clean(x):
-    """Nested dicts/lists with NaN and infinities as null (strict JSON)."""
-    if isinstance(x, dict):
-        return {k: _clean(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_clean(v) for v in x]
-    if isinstance(x, (float, np.floating)):
-        return _num(x)
-    return x
-
-
 def _particle(p) -> dict:
-    return {"label": p.label, "outcome": p.outcome, "restitution": _num(p.restitution),
-            "final_velocity": _num(p.final_velocity), "impact_speed": _num(p.impact_speed),
-            "crater_depth": _num(p.crater_depth), "flattening": _num(p.flattening),
-            "peak_temperature": _num(p.peak_temperature),
-            "peak_plastic_strain": _num(p.peak_plastic_strain)}
+    return {"label": p.label, "outcome": p.outcome, "restitution": num(p.restitution),
+            "final_velocity": num(p.final_velocity), "impact_speed": num(p.impact_speed),
+            "crater_depth": num(p.crater_depth), "flattening": num(p.flattening),
+            "peak_temperature": num(p.peak_temperature),
+            "peak_plastic_strain": num(p.peak_plastic_strain)}
 
 
 def write_summary(res: Results, path: str | Path | None = None, **kwargs) -> Path:

@@ -577,9 +577,10 @@ def cmd_deposit(args) -> int:
     print("coating mass fractions: " + (", ".join(
         f"{k} {v:.3f}" for k, v in s["coating_composition"]["mass_fraction"].items())
         if mb["coating_kg"] > 0 else "none (nothing deposited)"))
+    porosity = s["porosity_estimate"]  # None: no coating
     print(f"mass balance fed = coating + rebounded + eroded: relative error {mb['relative_error']:.1e}; "
           f"mean thickness {s['thickness_m']['mean'] * 1e6:.1f} um, porosity (estimate) "
-          f"{s['porosity_estimate']:.3f}; wall time {s['wall_time_s']:.1f} s")
+          f"{'none (no coating)' if porosity is None else format(porosity, '.3f')}; wall time {s['wall_time_s']:.1f} s")
     print(f"wrote {out / 'deposit.h5'}, {out / 'summary.json'}, {out / 'report.html'}, "
           f"{out / 'coating.lammpstrj'}")
     return 0

@@ -210,6 +210,13 @@ def test_de_is_zero_below_the_critical_velocity(tmp_path):
     assert np.all(c.p["impacts"] == 1)
     assert summ["rebounds_decided"] > 0.9 * summ["particles_fed"]
     check_balance(summ)
+    # no coating: its composition and porosity are undefined, null in strict JSON (no NaN token
+    # that jq or a browser would refuse), and the report says "none"
+    text = (tmp_path / "run" / "summary.json").read_text()
+    strict = json.loads(text, parse_constant=lambda c: pytest.fail(f"summary.json holds {c}"))
+    assert strict["porosity_estimate"] is None
+    assert set(strict["coating_composition"]["mass_fraction"].values()) == {None}
+    assert "none (no coating)" in (tmp_path / "run" / "report.html").read_text()
     assert summ["kicked"] == 0
 
 
