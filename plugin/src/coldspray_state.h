@@ -35,9 +35,16 @@ enum StateColumn {
   ST_BD,         // ALLBD: fracture work dissipated by the particle's bonds, accumulated [J]
   ST_NCONT,      // contact pairs this step: other-body partners in overlap or bonded
   ST_NBOND,      // bond slots in use (intact bonds, possibly damaged)
-  ST_BOND0,      // first of NBOND_SLOTS slots of BOND_FIELDS values: partner tag, r_b, largest opening
-  NSTATE = ST_BOND0 + 36
+  ST_BOND0,      // first of NBOND_SLOTS slots of BOND_FIELDS values: partner tag, r_b, largest opening;
+                 // these columns exist only in a run where some type pair bonds (below)
 };
+// The state has NSTATE_BASE columns, or NSTATE_BONDED with the bond slots: fix coldspray/integrate
+// adds the slots at init when pair coldspray/contact bonds some type pair (or a restart file holds
+// them), so a run without bonding does not carry 36 empty columns a row.
+constexpr int NSTATE_BASE = ST_BOND0;
+constexpr int BOND_FIELDS = 3;    // per slot: partner tag, pair distance at bonding r_b [m], largest opening [m]
+constexpr int NBOND_SLOTS = 12;   // bonds per particle
+constexpr int NSTATE_BONDED = ST_BOND0 + BOND_FIELDS * NBOND_SLOTS;
 // Work channels of the velocity-dependent forces whose work fix coldspray/integrate books exactly
 // (docs/numerics.md, "Energy balance and the time step"): hourglass (ALLAE), pairwise viscosity
 // (ALLVD), friction (ALLFD), absorbing layer (ALLWK). Per channel the force styles add, per local
@@ -46,8 +53,6 @@ enum StateColumn {
 enum WorkChannel { CH_AE = 0, CH_VD, CH_FD, CH_WK, NCHAN };
 constexpr int CHAN_STRIDE = 4;    // fx fy fz power
 static_assert(ST_BE == ST_PEND0 + 2 * NCHAN, "pending-work columns");
-constexpr int BOND_FIELDS = 3;    // per slot: partner tag, pair distance at bonding r_b [m], largest opening [m]
-constexpr int NBOND_SLOTS = (NSTATE - ST_BOND0) / BOND_FIELDS;    // 12 bonds per particle
 }    // namespace coldspray
 
 #endif

@@ -44,7 +44,7 @@ using namespace coldspray;
 
 FixColdsprayIntegrate::FixColdsprayIntegrate(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), state(nullptr), chan(nullptr), elapsed(0.0), lost_last(0), lost_total(0), safety(0.1), dtmax(1.0e-3), dtmin(0.0),
-    adaptive(1), tlsph(nullptr), contact(nullptr), pair_restart{0.0, 0.0, 0.0}, pair_restart_flag(0),
+    nstate(NSTATE_BASE), adaptive(1), tlsph(nullptr), contact(nullptr), pair_restart{0.0, 0.0, 0.0}, pair_restart_flag(0),
     ptag(nullptr), ptag_cols(1), ptag_rows(0), nthreads(1), nthreads_logged(0)
 {
   if (!atom->smd_flag || !atom->vest_flag || !atom->rmass_flag)
@@ -78,12 +78,12 @@ FixColdsprayIntegrate::FixColdsprayIntegrate(LAMMPS *lmp, int narg, char **arg) 
   extvector = 0;
   global_freq = 1;
   peratom_flag = 1;
-  size_peratom_cols = NSTATE;
+  size_peratom_cols = nstate;    // the bond slots are added at init if bonding needs them
   peratom_freq = 1;
   create_attribute = 1;
-  // the state (with the bond slots) and the partner tags travel with each migrating atom; the
-  // tag columns widen when a longer partner list is recorded (maxexchange follows)
-  maxexchange = NSTATE + ptag_cols;
+  // the state and the partner tags travel with each migrating atom; the tag columns widen when a
+  // longer partner list is recorded, the state when bond slots are added (maxexchange follows)
+  maxexchange = nstate + ptag_cols;
   maxexchange_dynamic = 1;
   force_reneighbor = 1;
   next_reneighbor = -1;
@@ -113,7 +113,7 @@ int FixColdsprayIntegrate::setmask()
 
 void FixColdsprayIntegrate::init_row(int i)
 {
-  for (int k = 0; k < NSTATE; k++) state[i][k] = 0.0;
+  for (int k = 0; k < nstate; k++) state[i][k] = 0.0;
   state[i][ST_JAC] = 1.0;
   state[i][ST_TEMP] = -1.0;    // "not yet set": the pair fills in the material's T0
   ptag[i][0] = -1;             // partners not recorded yet
@@ -127,6 +127,9 @@ void FixColdsprayIntegrate::init()
   contact = dynamic_cast<PairColdsprayContact *>(force->pair_match("coldspray/contact", 1, 0));
   if (!tlsph && !contact)
     error->all(FLERR, "fix coldspray/integrate needs pair_style coldspray/tlsph and/or coldspray/contact");
+  // the pair styles' init (init_one) ran before the fixes': bonding is known here, before the
+  // first force call. Slots once added stay (a later run may resume the bonds).
+  if (contact && contact->bonding() && !bond_columns()) set_state_columns(NSTATE_BONDED);
   nthreads = thread_count(comm->nthreads);
   if (comm->me == 0 && nthreads != nthreads_logged) {
     utils::logmesg(lmp, "coldspray: {} OpenMP thread(s) per MPI rank{}\n", nthreads,
@@ -278,13 +281,13 @@ double FixColdsprayIntegrate::compute_vector(int n)
 
 double FixColdsprayIntegrate::memory_usage()
 {
-  return (double) atom->nmax * (NSTATE + NCHAN * CHAN_STRIDE) * sizeof(double) +
+  return (double) atom->nmax * (nstate + NCHAN * CHAN_STRIDE) * sizeof(double) +
       (double) ptag_rows * ptag_cols * sizeof(tagint);
 }
 
 void FixColdsprayIntegrate::grow_arrays(int nmax)
 {
-  memory->grow(state, nmax, NSTATE, "coldspray/integrate:state");
+  memory->grow(state, nmax, nstate, "coldspray/integrate:state");
   array_atom = state;
   // chan is filled and emptied within one step (no atom moves in between): new rows start empty
   memory->destroy(chan);
@@ -294,6 +297,25 @@ void FixColdsprayIntegrate::grow_arrays(int nmax)
   // new rows hold no list (a row's count is read before it is filled: widen_partner_columns)
   for (int i = ptag_rows; i < nmax; i++) ptag[i][0] = -1;
   ptag_rows = nmax;
+}
+
+// n state columns per row (NSTATE_BASE or NSTATE_BONDED): the rows copied in, new columns zero
+void FixColdsprayIntegrate::set_state_columns(int n)
+{
+  if (n == nstate) return;
+  const int rows = ptag_rows, keep = std::min(n, nstate);    // grow_arrays keeps ptag_rows = nmax
+  double **wide = nullptr;
+  memory->create(wide, std::max(rows, 1), n, "coldspray/integrate:state");
+  for (int i = 0; i < rows; i++) {
+    std::copy(state[i], state[i] + keep, wide[i]);
+    std::fill(wide[i] + keep, wide[i] + n, 0.0);
+  }
+  memory->destroy(state);
+  state = wide;
+  array_atom = state;
+  nstate = n;
+  size_peratom_cols = n;
+  maxexchange = nstate + ptag_cols;
 }
 
 // At least n partner columns per row: a new array of the wider rows, the old rows copied in
@@ -310,7 +332,7 @@ void FixColdsprayIntegrate::widen_partner_columns(int n)
   memory->destroy(ptag);
   ptag = wide;
   ptag_cols = n + 1;
-  maxexchange = NSTATE + ptag_cols;
+  maxexchange = nstate + ptag_cols;
 }
 
 void FixColdsprayIntegrate::set_partner_tags(int i, const tagint *tags, int n)
@@ -322,7 +344,7 @@ void FixColdsprayIntegrate::set_partner_tags(int i, const tagint *tags, int n)
 
 void FixColdsprayIntegrate::copy_arrays(int i, int j, int)
 {
-  memcpy(state[j], state[i], sizeof(double) * NSTATE);
+  memcpy(state[j], state[i], sizeof(double) * nstate);
   for (tagint k = 0; k <= std::max(ptag[i][0], (tagint) 0); k++) ptag[j][k] = ptag[i][k];
 }
 
@@ -353,25 +375,26 @@ int FixColdsprayIntegrate::unpack_partner_tags(int i, const double *buf)
 // the state columns, then the partner count and tags
 int FixColdsprayIntegrate::pack_exchange(int i, double *buf)
 {
-  for (int k = 0; k < NSTATE; k++) buf[k] = state[i][k];
-  return NSTATE + pack_partner_tags(i, buf + NSTATE);
+  for (int k = 0; k < nstate; k++) buf[k] = state[i][k];
+  return nstate + pack_partner_tags(i, buf + nstate);
 }
 
 int FixColdsprayIntegrate::unpack_exchange(int nlocal, double *buf)
 {
-  for (int k = 0; k < NSTATE; k++) state[nlocal][k] = buf[k];
-  return NSTATE + unpack_partner_tags(nlocal, buf + NSTATE);
+  for (int k = 0; k < nstate; k++) state[nlocal][k] = buf[k];
+  return nstate + unpack_partner_tags(nlocal, buf + nstate);
 }
 
 // ---- restart files --------------------------------------------------------------------------
-// Per atom: the NSTATE state columns (energy channels, stress, bond slots, ...), then the partner
-// count and tags, preceded by the count LAMMPS uses to step over the data of other fixes.
-// Bit-exact: the values are stored as doubles.
+// Per atom: the nstate state columns (energy channels, stress, the bond slots if the run has them,
+// ...), then the partner count and tags, preceded by the count LAMMPS uses to step over the data
+// of other fixes. The global part holds nstate and is read first (Modify::add_fix), so the
+// columns are there before the atoms' rows arrive. Bit-exact: the values are stored as doubles.
 
 int FixColdsprayIntegrate::pack_restart(int i, double *buf)
 {
-  for (int k = 0; k < NSTATE; k++) buf[k + 1] = state[i][k];
-  buf[0] = NSTATE + 1 + pack_partner_tags(i, buf + NSTATE + 1);
+  for (int k = 0; k < nstate; k++) buf[k + 1] = state[i][k];
+  buf[0] = nstate + 1 + pack_partner_tags(i, buf + nstate + 1);
   return (int) buf[0];
 }
 
@@ -381,30 +404,32 @@ void FixColdsprayIntegrate::unpack_restart(int nlocal, int nth)
   int m = 0;
   for (int i = 0; i < nth; i++) m += static_cast<int>(extra[nlocal][m]);
   m++;
-  for (int k = 0; k < NSTATE; k++) state[nlocal][k] = extra[nlocal][m++];
+  for (int k = 0; k < nstate; k++) state[nlocal][k] = extra[nlocal][m++];
   unpack_partner_tags(nlocal, &extra[nlocal][m]);
 }
 
 int FixColdsprayIntegrate::size_restart(int i)
 {
-  return NSTATE + 2 + (int) std::max(ptag[i][0], (tagint) 0);
+  return nstate + 2 + (int) std::max(ptag[i][0], (tagint) 0);
 }
 
 int FixColdsprayIntegrate::maxsize_restart()
 {
-  return NSTATE + 1 + ptag_cols;
+  return nstate + 1 + ptag_cols;
 }
 
 // Global: layout version, elapsed time [s], the step of a forced reneighbouring (a pending
-// reference update asks for one), and pair coldspray/tlsph's reference-update state, so that a
-// resumed run takes the same steps as one that was never stopped.
-static constexpr int RESTART_LAYOUT = 3;    // 2: pending work columns ST_PEND0..; 3: partner tags per atom
-static constexpr int NRESTART = 7;
+// reference update asks for one), pair coldspray/tlsph's reference-update state, so that a
+// resumed run takes the same steps as one that was never stopped, and the state's column count.
+// 2: pending work columns ST_PEND0..; 3: partner tags per atom; 4: bond slots only when bonding
+static constexpr int RESTART_LAYOUT = 4;
+static constexpr int NRESTART = 8;
 
 void FixColdsprayIntegrate::write_restart(FILE *fp)
 {
   auto *pair = dynamic_cast<PairColdsprayTLSPH *>(force->pair_match("coldspray/tlsph", 1, 0));
-  double list[NRESTART] = {(double) RESTART_LAYOUT, elapsed, (double) next_reneighbor, 0.0, 0.0, 0.0, 0.0};
+  double list[NRESTART] = {(double) RESTART_LAYOUT, elapsed, (double) next_reneighbor, 0.0, 0.0, 0.0, 0.0,
+                           (double) nstate};
   if (pair) {
     list[3] = 1.0;
     list[4] = pair->initial_support();
@@ -429,6 +454,11 @@ void FixColdsprayIntegrate::restart(char *buf)
   next_reneighbor = (bigint) list[2];
   pair_restart_flag = list[3] != 0.0;
   for (int k = 0; k < 3; k++) pair_restart[k] = list[4 + k];
+  const int n = (int) list[7];
+  if (n != NSTATE_BASE && n != NSTATE_BONDED)
+    error->all(FLERR, "fix coldspray/integrate: the restart file's state has {} columns per particle; "
+               "this plugin reads {} (no bonding) or {} (bond slots)", n, NSTATE_BASE, NSTATE_BONDED);
+  if (n > nstate) set_state_columns(n);    // before the atoms' rows are unpacked
 }
 
 bool FixColdsprayIntegrate::take_pair_restart(double *out)

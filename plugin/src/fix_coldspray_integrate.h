@@ -5,6 +5,7 @@
 #ifndef COLDSPRAY_FIX_INTEGRATE_H
 #define COLDSPRAY_FIX_INTEGRATE_H
 
+#include "coldspray_state.h"
 #include "fix.h"
 
 namespace LAMMPS_NS {
@@ -47,7 +48,9 @@ class FixColdsprayIntegrate : public Fix {
   // neighbour-list build and summed over all builds of the run, over all ranks (vector 4, 5)
   void count_lost_partners(bigint last, bigint total) { lost_last = last; lost_total = total; }
 
-  double **state;       // per-atom state, columns in coldspray_state.h
+  double **state;       // per-atom state, columns in coldspray_state.h (nstate of them)
+  int state_columns() const { return nstate; }
+  bool bond_columns() const { return nstate == coldspray::NSTATE_BONDED; }    // bond slots present
   // per local atom and work channel (coldspray_state.h, CH_*): the channel's force on the atom and
   // its share of the channel's power at the force-time velocity, added by the force styles in
   // this step's force call and booked (then cleared) in final_integrate
@@ -57,6 +60,8 @@ class FixColdsprayIntegrate : public Fix {
 
  private:
   double safety, dtmax, dtmin;
+  int nstate;    // NSTATE_BASE, or NSTATE_BONDED once a bonding run (or its restart file) needs the slots
+  void set_state_columns(int n);
   int adaptive;
   class PairColdsprayTLSPH *tlsph;
   class PairColdsprayContact *contact;

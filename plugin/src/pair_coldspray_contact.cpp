@@ -363,6 +363,9 @@ void PairColdsprayContact::compute(int eflag, int vflag)
   double **state = fixint ? fixint->state : nullptr;
   if (bondany && !state)
     error->all(FLERR, "pair coldspray/contact: bonding needs fix coldspray/integrate (it keeps the bonds)");
+  if (bondany && !fixint->bond_columns())    // bonding switched on by a run without init (`pre no`)
+    error->all(FLERR, "pair coldspray/contact: bonding is on but fix coldspray/integrate has no bond "
+               "slots yet; start this run with `pre yes` so that its init adds them");
   // the per-step sums start from zero; the threaded pass (no bonding) zeroes each particle's
   // on its thread, as it gathers them
   const bool threaded = nthreads > 1 && !bondany;

@@ -19,6 +19,7 @@ class PairColdsprayContact : public Pair {
   void init_style() override;
   double init_one(int, int) override;
   double dt_estimate() const { return dtcfl; }
+  bool bonding() const { return bondany != 0; }    // some type pair bonds (known after init_one)
   int pack_forward_comm(int, int *, double *, int, int *) override;
   void unpack_forward_comm(int, int, double *) override;
   double memory_usage() override;
