@@ -311,3 +311,45 @@ def test_partner_tags_go_into_the_restart_file_so_a_stretched_body_resumes_bit_i
     assert abs(whole[1]).max() > 1.0    # the block is recoiling [m/s]
     for a, b in zip(whole, again):
         np.testing.assert_array_equal(a, b)
+
+
+def test_bond_slots_go_into_the_restart_file_so_a_bonded_interface_resumes_bit_identically(tmp_path):
+    """The bond slots are state columns of fix coldspray/integrate only in a run that bonds
+    (plugin/README.md, "State layout"); the restart file says how many columns it holds, so the
+    fix has the slots as soon as it is defined again, before any init. Two blocks bonded along
+    their interface (plugin/examples/bond-pull-2d.lammps), pulled apart into the softening branch
+    (bonds damaged, not broken): the run resumed from the file matches the run that went on, bit
+    for bit, in positions, velocities and every state column (bond partner, r_b, largest opening)."""
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), os.pardir, "plugin"))
+    import testing_support as ts
+    from lammps import LMP_SIZE_COLS, LMP_STYLE_ATOM, LMP_TYPE_ARRAY
+
+    def state(lmp):
+        n = lmp.extract_global("nlocal")
+        order = np.argsort(np.array(lmp.numpy.extract_atom("id")[:n]))
+        return (np.array(lmp.numpy.extract_atom("x")[:n])[order], np.array(lmp.numpy.extract_atom("v")[:n])[order],
+                np.array(lmp.numpy.extract_fix("integ", LMP_STYLE_ATOM, LMP_TYPE_ARRAY))[order])
+
+    first = ts.load_deck("bond-pull-2d.lammps")
+    first.commands_string("unfix pull\nfix pull pull coldspray/setvel 0 0.25 0\nrun 12000 post no")
+    restart = tmp_path / "bonded.restart"
+    first.command(f"write_restart {restart}")
+    first.command("run 300 pre yes post no")
+    whole = state(first)
+    assert ts.var(first, "bonds") == 10.0 and ts.var(first, "bd") > 0.0  # damaged, all still held
+    resumed = ts.new_lammps()
+    resumed.commands_string("\n".join([
+        f"read_restart {restart}", "newton off", "comm_modify vel yes", "neighbor 2.01e-6 bin",
+        "neigh_modify every 5 delay 0 check yes",
+        "pair_style hybrid/overlay coldspray/tlsph coldspray/contact mu 0.0",
+        "pair_coeff 1 1 coldspray/tlsph rho0 4500 E 100e9 nu 0.3 cp 612",
+        "pair_coeff 2 2 coldspray/tlsph rho0 4500 E 100e9 nu 0.3 cp 612",
+        "pair_coeff * * coldspray/contact E 100e9 bond_strain 0.0 bond_strength 100e6 bond_energy 5.0",
+        "fix integ all coldspray/integrate safety 0.1"]))
+    assert resumed.extract_fix("integ", LMP_STYLE_ATOM, LMP_SIZE_COLS) == 74  # from the file, before init
+    resumed.commands_string("fix hold held coldspray/setvel 0 0 0\nfix pull pull coldspray/setvel 0 0.25 0\n"
+                            "run 300 pre yes post no")
+    again = state(resumed)
+    assert np.count_nonzero(whole[2][:, 38::3]) == 20    # 10 bonds, each in both particles' slots
+    for a, b in zip(whole, again):
+        np.testing.assert_array_equal(a, b)

@@ -180,3 +180,33 @@ def test_single_bond_3d_law_and_energy():
     assert ts.var(lmp, "wk") + ce0 == pytest.approx(gc * area, rel=1e-3)
     u0 = sc * l0 / E
     assert be_max == pytest.approx(0.5 * sc * u0 * area, rel=0.02)
+
+
+def _rank_memory(lmp, log):
+    """LAMMPS' "Per MPI rank memory allocation" of a `run 0` [MiB], read from its log file."""
+    lmp.command(f"log {log}")
+    lmp.command("run 0 post no")
+    lmp.command("log none")
+    line = next(ln for ln in open(log) if ln.startswith("Per MPI rank memory allocation"))
+    return float(line.split("=")[1].split("|")[0])
+
+
+def test_bond_slots_are_in_the_state_only_when_a_type_pair_bonds(tmp_path):
+    """fix coldspray/integrate carries the 12 bond slots (36 columns a row) only in a run where some
+    type pair bonds: the same blocks without bond keywords have 38 state columns, not 74, and LAMMPS
+    reports 38 doubles a row of atom->nmax less memory (the slots, and the plastic strain and free
+    slots pair coldspray/contact shares with the ghosts when it bonds)."""
+    from lammps import LMP_SIZE_COLS, LMP_STYLE_ATOM
+    text = open(os.path.join(ts.EXAMPLES, "bond-pull-2d.lammps")).read()
+    bonding = "bond_strain ${eb} bond_strength ${sc} bond_energy ${Gc}"
+    assert bonding in text
+    plain = tmp_path / "no-bond-2d.lammps"
+    plain.write_text(text.replace(bonding, ""))
+    bonded, unbonded = start(), ts.load_deck(str(plain))
+    assert ts.var(bonded, "bonds") == 10.0 and ts.var(unbonded, "bonds") == 0.0
+    assert bonded.extract_fix("integ", LMP_STYLE_ATOM, LMP_SIZE_COLS) == 74
+    assert unbonded.extract_fix("integ", LMP_STYLE_ATOM, LMP_SIZE_COLS) == 38
+    nmax = bonded.extract_global("nmax")
+    assert nmax == unbonded.extract_global("nmax")
+    saved = _rank_memory(bonded, tmp_path / "bonded.log") - _rank_memory(unbonded, tmp_path / "plain.log")
+    assert saved == pytest.approx(38 * 8 * nmax / 2**20, abs=0.01)  # printed to 4 digits
