@@ -32,6 +32,7 @@
 #include "modify.h"
 #include "update.h"
 
+#include <algorithm>
 #include <cmath>
 
 using namespace LAMMPS_NS;
@@ -70,15 +71,19 @@ void ComputeColdsprayEnergy::init()
 void ComputeColdsprayEnergy::compute_peratom()
 {
   invoked_peratom = update->ntimestep;
-  if (atom->nmax > nmax) {
-    nmax = atom->nmax;
+  // rows for the owned atoms only (what compute reduce, dumps and atom-style variables read), not
+  // atom->nmax (about 1.45 rows a particle at 34 000); 1/16 spare against reallocating each time
+  // a rank gains a few atoms
+  const int nlocal = atom->nlocal;
+  if (!out || nlocal > nmax) {
+    nmax = std::max(nlocal + nlocal / 16, 1);
     memory->destroy(out);
     memory->create(out, nmax, NCOL, "coldspray/energy:out");
     array_atom = out;
   }
   double **state = fixint->state;
   int *mask = atom->mask;
-  for (int i = 0; i < atom->nlocal; i++) {
+  for (int i = 0; i < nlocal; i++) {
     const bool in = mask[i] & groupbit;
     for (int k = 0; k < 12; k++) out[i][k] = in ? state[i][COLS[k]] : 0.0;
     const double *s = &state[i][S_XX];

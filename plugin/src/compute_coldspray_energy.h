@@ -17,7 +17,7 @@ class ComputeColdsprayEnergy : public Compute {
   double memory_usage() override;
 
  private:
-  int nmax;
+  int nmax;    // rows of out (>= nlocal at the last compute_peratom)
   double **out;
   class FixColdsprayIntegrate *fixint;
 };

@@ -45,7 +45,7 @@ using namespace coldspray;
 FixColdsprayIntegrate::FixColdsprayIntegrate(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), state(nullptr), chan(nullptr), elapsed(0.0), lost_last(0), lost_total(0), safety(0.1), dtmax(1.0e-3), dtmin(0.0),
     nstate(NSTATE_BASE), adaptive(1), tlsph(nullptr), contact(nullptr), pair_restart{0.0, 0.0, 0.0}, pair_restart_flag(0),
-    ptag(nullptr), ptag_cols(1), ptag_rows(0), nthreads(1), nthreads_logged(0)
+    ptag(nullptr), ptag_cols(1), ptag_rows(0), chan_rows(0), nthreads(1), nthreads_logged(0)
 {
   if (!atom->smd_flag || !atom->vest_flag || !atom->rmass_flag)
     error->all(FLERR, "fix coldspray/integrate needs `atom_style smd` (per-atom mass, vest, x0)");
@@ -108,7 +108,7 @@ FixColdsprayIntegrate::~FixColdsprayIntegrate()
 
 int FixColdsprayIntegrate::setmask()
 {
-  return INITIAL_INTEGRATE | FINAL_INTEGRATE | END_OF_STEP;
+  return INITIAL_INTEGRATE | PRE_FORCE | FINAL_INTEGRATE | END_OF_STEP;
 }
 
 void FixColdsprayIntegrate::init_row(int i)
@@ -146,12 +146,38 @@ void FixColdsprayIntegrate::setup(int)
 
 void FixColdsprayIntegrate::clear_channels()
 {
-  const int nmax = atom->nmax, row = NCHAN * CHAN_STRIDE;
-  if (!chan || nmax <= 0) return;
+  const int rows = chan_rows, row = NCHAN * CHAN_STRIDE;
+  if (!chan || rows <= 0) return;
   // at setup only (each step, final_integrate empties the rows it reads); rows on the threads
   double *c = &chan[0][0];
 #pragma omp parallel for num_threads(nthreads) schedule(static)
-  for (int i = 0; i < nmax; i++) std::fill(c + (size_t) row * i, c + (size_t) row * (i + 1), 0.0);
+  for (int i = 0; i < rows; i++) std::fill(c + (size_t) row * i, c + (size_t) row * (i + 1), 0.0);
+}
+
+// The channel rows follow nlocal (not atom->nmax, about 1.45 rows a particle at 34 000): sized
+// before each force call, set-up included. Only owned rows are filled (the force styles add to
+// partners j < nlocal), so no ghost rows; 1/16 spare so that a rank gaining a few atoms does not
+// reallocate at every exchange. New rows start empty, and so do kept ones (final_integrate
+// empties every row it reads, setup clears them all): no copy, and no shrinking.
+void FixColdsprayIntegrate::size_channels()
+{
+  const int nlocal = atom->nlocal;
+  if (chan && nlocal <= chan_rows) return;
+  const int rows = std::max(nlocal + nlocal / 16, 1), row = NCHAN * CHAN_STRIDE;
+  memory->destroy(chan);
+  memory->create(chan, rows, row, "coldspray/integrate:chan");
+  std::fill(&chan[0][0], &chan[0][0] + (size_t) rows * row, 0.0);
+  chan_rows = rows;
+}
+
+void FixColdsprayIntegrate::setup_pre_force(int)
+{
+  size_channels();
+}
+
+void FixColdsprayIntegrate::pre_force(int)
+{
+  size_channels();
 }
 
 // Adds booked work to a channel's state column (sign as the column's: dissipation for AE, VD, FD;
@@ -281,7 +307,7 @@ double FixColdsprayIntegrate::compute_vector(int n)
 
 double FixColdsprayIntegrate::memory_usage()
 {
-  return (double) atom->nmax * (nstate + NCHAN * CHAN_STRIDE) * sizeof(double) +
+  return (double) atom->nmax * nstate * sizeof(double) + (double) chan_rows * NCHAN * CHAN_STRIDE * sizeof(double) +
       (double) ptag_rows * ptag_cols * sizeof(tagint);
 }
 
@@ -289,10 +315,6 @@ void FixColdsprayIntegrate::grow_arrays(int nmax)
 {
   memory->grow(state, nmax, nstate, "coldspray/integrate:state");
   array_atom = state;
-  // chan is filled and emptied within one step (no atom moves in between): new rows start empty
-  memory->destroy(chan);
-  memory->create(chan, nmax, NCHAN * CHAN_STRIDE, "coldspray/integrate:chan");
-  std::fill(&chan[0][0], &chan[0][0] + (size_t) nmax * NCHAN * CHAN_STRIDE, 0.0);
   memory->grow(ptag, nmax, ptag_cols, "coldspray/integrate:partner_tags");
   // new rows hold no list (a row's count is read before it is filled: widen_partner_columns)
   for (int i = ptag_rows; i < nmax; i++) ptag[i][0] = -1;

@@ -17,6 +17,8 @@ class FixColdsprayIntegrate : public Fix {
   int setmask() override;
   void init() override;
   void setup(int) override;
+  void setup_pre_force(int) override;
+  void pre_force(int) override;
   void initial_integrate(int) override;
   void final_integrate() override;
   void end_of_step() override;
@@ -53,7 +55,8 @@ class FixColdsprayIntegrate : public Fix {
   bool bond_columns() const { return nstate == coldspray::NSTATE_BONDED; }    // bond slots present
   // per local atom and work channel (coldspray_state.h, CH_*): the channel's force on the atom and
   // its share of the channel's power at the force-time velocity, added by the force styles in
-  // this step's force call and booked (then cleared) in final_integrate
+  // this step's force call and booked (then cleared) in final_integrate; rows for the owned
+  // atoms only (chan_rows >= nlocal, sized before each force call)
   double **chan;
   double elapsed;       // physical time integrated by this fix [s]
   bigint lost_last, lost_total;
@@ -72,6 +75,8 @@ class FixColdsprayIntegrate : public Fix {
   // 1 + the largest count met on this rank (widened when a longer list is recorded or arrives)
   tagint **ptag;
   int ptag_cols, ptag_rows;
+  int chan_rows;
+  void size_channels();
   void widen_partner_columns(int n);
   int pack_partner_tags(int i, double *buf) const;
   int unpack_partner_tags(int i, const double *buf);
