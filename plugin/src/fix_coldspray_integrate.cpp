@@ -325,10 +325,12 @@ void FixColdsprayIntegrate::grow_arrays(int nmax)
 void FixColdsprayIntegrate::set_state_columns(int n)
 {
   if (n == nstate) return;
-  const int rows = ptag_rows, keep = std::min(n, nstate);    // grow_arrays keeps ptag_rows = nmax
+  // rows for atom->nmax (grow_arrays keeps ptag_rows = nmax); only the owned and ghost rows hold
+  // anything, and writing the others would make their pages resident for nothing
+  const int rows = ptag_rows, used = std::min(atom->nlocal + atom->nghost, rows), keep = std::min(n, nstate);
   double **wide = nullptr;
   memory->create(wide, std::max(rows, 1), n, "coldspray/integrate:state");
-  for (int i = 0; i < rows; i++) {
+  for (int i = 0; i < used; i++) {
     std::copy(state[i], state[i] + keep, wide[i]);
     std::fill(wide[i] + keep, wide[i] + n, 0.0);
   }
