@@ -363,9 +363,11 @@ void PairColdsprayContact::compute(int eflag, int vflag)
   double **state = fixint ? fixint->state : nullptr;
   if (bondany && !state)
     error->all(FLERR, "pair coldspray/contact: bonding needs fix coldspray/integrate (it keeps the bonds)");
-  if (bondany && !fixint->bond_columns())    // bonding switched on by a run without init (`pre no`)
+  // the fix's init adds the slots whenever this pair's init found a bonding type pair (and a
+  // `run ... pre no` re-runs neither): a guard against an ordering this plugin did not expect
+  if (bondany && !fixint->bond_columns())
     error->all(FLERR, "pair coldspray/contact: bonding is on but fix coldspray/integrate has no bond "
-               "slots yet; start this run with `pre yes` so that its init adds them");
+               "slots; run with `pre yes` so that the fix's init adds them");
   // the per-step sums start from zero; the threaded pass (no bonding) zeroes each particle's
   // on its thread, as it gathers them
   const bool threaded = nthreads > 1 && !bondany;
