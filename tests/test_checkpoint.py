@@ -313,6 +313,26 @@ def test_partner_tags_go_into_the_restart_file_so_a_stretched_body_resumes_bit_i
         np.testing.assert_array_equal(a, b)
 
 
+BOND_KEYWORDS = "bond_strain ${eb} bond_strength ${sc} bond_energy ${Gc}"  # of bond-pull-2d.lammps
+
+
+def _bond_pull_from(restart, bonding=True):
+    """LAMMPS with the blocks of plugin/examples/bond-pull-2d.lammps read from a restart file: its
+    styles again (bonding or not) and fix coldspray/integrate, not run yet."""
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), os.pardir, "plugin"))
+    import testing_support as ts
+    bonds = " bond_strain 0.0 bond_strength 100e6 bond_energy 5.0" if bonding else ""
+    lmp = ts.new_lammps()
+    lmp.commands_string("\n".join([
+        f"read_restart {restart}", "newton off", "comm_modify vel yes", "neighbor 2.01e-6 bin",
+        "neigh_modify every 5 delay 0 check yes",
+        "pair_style hybrid/overlay coldspray/tlsph coldspray/contact mu 0.0",
+        "pair_coeff 1 1 coldspray/tlsph rho0 4500 E 100e9 nu 0.3 cp 612",
+        "pair_coeff 2 2 coldspray/tlsph rho0 4500 E 100e9 nu 0.3 cp 612",
+        f"pair_coeff * * coldspray/contact E 100e9{bonds}", "fix integ all coldspray/integrate safety 0.1"]))
+    return lmp
+
+
 def test_bond_slots_go_into_the_restart_file_so_a_bonded_interface_resumes_bit_identically(tmp_path):
     """The bond slots are state columns of fix coldspray/integrate only in a run that bonds
     (plugin/README.md, "State layout"); the restart file says how many columns it holds, so the
@@ -337,15 +357,7 @@ def test_bond_slots_go_into_the_restart_file_so_a_bonded_interface_resumes_bit_i
     first.command("run 300 pre yes post no")
     whole = state(first)
     assert ts.var(first, "bonds") == 10.0 and ts.var(first, "bd") > 0.0  # damaged, all still held
-    resumed = ts.new_lammps()
-    resumed.commands_string("\n".join([
-        f"read_restart {restart}", "newton off", "comm_modify vel yes", "neighbor 2.01e-6 bin",
-        "neigh_modify every 5 delay 0 check yes",
-        "pair_style hybrid/overlay coldspray/tlsph coldspray/contact mu 0.0",
-        "pair_coeff 1 1 coldspray/tlsph rho0 4500 E 100e9 nu 0.3 cp 612",
-        "pair_coeff 2 2 coldspray/tlsph rho0 4500 E 100e9 nu 0.3 cp 612",
-        "pair_coeff * * coldspray/contact E 100e9 bond_strain 0.0 bond_strength 100e6 bond_energy 5.0",
-        "fix integ all coldspray/integrate safety 0.1"]))
+    resumed = _bond_pull_from(restart)
     assert resumed.extract_fix("integ", LMP_STYLE_ATOM, LMP_SIZE_COLS) == 74  # from the file, before init
     resumed.commands_string("fix hold held coldspray/setvel 0 0 0\nfix pull pull coldspray/setvel 0 0.25 0\n"
                             "run 300 pre yes post no")
@@ -353,3 +365,30 @@ def test_bond_slots_go_into_the_restart_file_so_a_bonded_interface_resumes_bit_i
     assert np.count_nonzero(whole[2][:, 38::3]) == 20    # 10 bonds, each in both particles' slots
     for a, b in zip(whole, again):
         np.testing.assert_array_equal(a, b)
+
+
+def test_a_restart_file_without_bond_slots_resumes_into_a_bonding_run(tmp_path):
+    """A run without bonding writes 38 state columns a particle; resumed with bond keywords, the
+    fix reads the 38 and its init adds the 12 slots, and the touching interface pairs bond at the
+    first force call, as in a bonding run started afresh (10 bonds, plugin/examples/bond-pull-2d)."""
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), os.pardir, "plugin"))
+    import testing_support as ts
+    from lammps import LMP_SIZE_COLS, LMP_STYLE_ATOM
+    plain = tmp_path / "no-bond-2d.lammps"
+    text = open(os.path.join(ts.EXAMPLES, "bond-pull-2d.lammps")).read()
+    assert BOND_KEYWORDS in text
+    plain.write_text(text.replace(BOND_KEYWORDS, ""))
+    first = ts.load_deck(str(plain))
+    first.command("run 10 post no")
+    assert first.extract_fix("integ", LMP_STYLE_ATOM, LMP_SIZE_COLS) == 38
+    restart = tmp_path / "plain.restart"
+    first.command(f"write_restart {restart}")
+    resumed = _bond_pull_from(restart)
+    assert resumed.extract_fix("integ", LMP_STYLE_ATOM, LMP_SIZE_COLS) == 38  # as the file holds
+    resumed.commands_string("compute en all coldspray/energy\ncompute nb all reduce sum c_en[18]\n"
+                            "variable bonds equal c_nb\nrun 0 post no")
+    assert resumed.extract_fix("integ", LMP_STYLE_ATOM, LMP_SIZE_COLS) == 74
+    assert ts.var(resumed, "bonds") == 20.0  # 10 bonds, each counted by both of its particles
+    unbonded = _bond_pull_from(restart, bonding=False)
+    unbonded.command("run 0 post no")
+    assert unbonded.extract_fix("integ", LMP_STYLE_ATOM, LMP_SIZE_COLS) == 38
