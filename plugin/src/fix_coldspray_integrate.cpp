@@ -108,7 +108,7 @@ FixColdsprayIntegrate::~FixColdsprayIntegrate()
 
 int FixColdsprayIntegrate::setmask()
 {
-  return INITIAL_INTEGRATE | PRE_FORCE | FINAL_INTEGRATE | END_OF_STEP;
+  return INITIAL_INTEGRATE | PRE_FORCE | MIN_PRE_FORCE | FINAL_INTEGRATE | END_OF_STEP;
 }
 
 void FixColdsprayIntegrate::init_row(int i)
@@ -176,6 +176,13 @@ void FixColdsprayIntegrate::setup_pre_force(int)
 }
 
 void FixColdsprayIntegrate::pre_force(int)
+{
+  size_channels();
+}
+
+// a minimizer's force calls write the channels too (MIN_PRE_FORCE also routes its set-up to
+// setup_pre_force)
+void FixColdsprayIntegrate::min_pre_force(int)
 {
   size_channels();
 }
