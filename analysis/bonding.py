@@ -3,9 +3,14 @@
 
 With [bonding] enabled the thermo carries, per body, the SPH bonds its particles hold (IFBONDS)
 and their contact pairs (IFPAIRS: overlapping or bonded partners of another body). At the end
-time a particle is BONDED when it still holds at least one bond and does not move away from its
+time a particle is BONDED when it still holds at least one bond, does not move away from its
 target faster than the rebound rule of analysis.particles (REBOUND_FRACTION of the impact speed;
-a particle tearing its last bonds is not counted as deposited), with
+a particle tearing its last bonds is not counted as deposited), and the bonds it holds can stop
+it: its separation energy, 1/2 m v_rel^2 with v_rel its vertical centre-of-mass velocity away from
+the body it landed on, is at most their fracture capacity, bonds x G_c x l0^(dim-1) (the work
+that breaking every held bond from closed would take, the cohesive law's area G_c over each
+bond's area l0^(dim-1) as pair coldspray/contact sets it; an upper bound, since a stretched bond
+has spent part of it). The end time decides nothing the bonds cannot hold beyond it. With
 
     bonded area fraction = IFBONDS / IFPAIRS   (bonded SPH pairs / contact pairs, at the end)
 
@@ -20,7 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .interface import targets
+from coldspray.workflow.bonding import pair_bond
+from coldspray.workflow.geometry import particle_mass_estimate
+from .interface import target_bodies, targets
 from .particles import REBOUND_FRACTION
 
 
@@ -34,29 +41,52 @@ class BondOutcome:
     bonds: float  # SPH bonds held at the end
     pairs: float  # contact pairs at the end
     final_velocity: float  # m/s, vertical centre-of-mass velocity, positive away from the target
+    separation_energy: float = math.nan  # J (J/m in 2D): 1/2 m v_rel^2 moving away, else 0
+    bond_capacity: float = math.nan  # J (J/m in 2D): bonds x G_c x l0^(dim-1)
 
     @property
     def state(self) -> str:
         return "bonded" if self.bonded else "rebounded"
+
+    @property
+    def capacity_ratio(self) -> float:
+        """1: separation energy over the held bonds' fracture capacity (> 1: they cannot stop it;
+        inf for a particle moving away with no bond left; NaN when unknown)."""
+        if self.separation_energy != self.separation_energy or self.bond_capacity != self.bond_capacity:
+            return math.nan
+        if self.bond_capacity > 0.0:
+            return self.separation_energy / self.bond_capacity
+        return math.inf if self.separation_energy > 0.0 else 0.0
 
 
 def outcomes(case, study) -> list[BondOutcome]:
     """Per particle at the end time; [] when the case has no bond counts (bonding off)."""
     if case.status != "ok" or not case.interface:
         return []
-    tgt = targets(study)
+    tgt, below = targets(study), target_bodies(study)
+    area = study.spacing ** (study.dimension - 1)  # m^2 (m in 2D): one bond's area
     out = []
     for p in study.particles:
         q = case.interface.get(f"p{p.label}", {})
         if "IFBONDS" not in q:
             return []
         bonds, pairs = float(q["IFBONDS"][-1]), float(q["IFPAIRS"][-1])
-        vel = case.velocity_of.get(p.label)
-        vfin = float(vel[-1][-1]) if vel is not None and len(vel) else math.nan
+        vfin = _end_velocity(case, p.label)
+        # away from what it landed on: a particle target moves too; the held block's centre does not
+        v_rel = vfin - (_end_velocity(case, below[p.label]) if below[p.label] != "substrate" else 0.0)
+        e_sep = 0.5 * particle_mass_estimate(study, p) * max(v_rel, 0.0) ** 2
+        cap = bonds * pair_bond(study.bonding, p.material, tgt[p.label]).fracture_energy * area
         leaving = vfin > REBOUND_FRACTION * abs(case.velocity)
-        out.append(BondOutcome(p.label, p.material, tgt[p.label], bonds > 0.0 and not leaving,
-                               bonds / pairs if pairs > 0 else 0.0, bonds, pairs, vfin))
+        held = bonds > 0.0 and not leaving and not e_sep > cap
+        out.append(BondOutcome(p.label, p.material, tgt[p.label], held,
+                               bonds / pairs if pairs > 0 else 0.0, bonds, pairs, vfin, e_sep, cap))
     return out
+
+
+def _end_velocity(case, label: str) -> float:
+    """m/s, vertical centre-of-mass velocity of particle `label` at the end (NaN if not stored)."""
+    vel = case.velocity_of.get(label)
+    return float(vel[-1][-1]) if vel is not None and len(vel) else math.nan
 
 
 def pair_bonded(by_velocity: dict) -> dict:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import base64
 import datetime as _dt
 import html
+import math
 from pathlib import Path
 
 from coldspray.workflow import engines
@@ -336,6 +337,29 @@ def _config_section(res) -> str:
             f"The study file as first run:</p><pre>{_e(_config_text(res))}</pre>")
 
 
+# ---- bond outcome per particle (issue 13 item 3) ----
+def _bond_table(res, study) -> str:
+    """Per speed and particle: bonded (with its bonded area fraction) or rebounded, and why."""
+    from .bonding import outcomes
+    rows = []
+    for c in sorted((c for c in res.cases if c.status == "ok"), key=lambda c: c.velocity):
+        for o in outcomes(c, study):
+            ratio = o.capacity_ratio
+            rows.append([f"{c.velocity:.0f}", o.label, f"{o.material} on {o.target}", o.state, f"{o.bonds:.0f}",
+                         f"{o.pairs:.0f}", f"{o.area_fraction:.2f}", f"{o.final_velocity:+.1f}",
+                         "n/a" if ratio != ratio else ("no bond" if ratio == math.inf else f"{ratio:.3g}")])
+    if not rows:
+        return ""
+    unit = "J/m" if study.dimension == 2 else "J"
+    return (f"""<p>Bond outcome of each particle at the end time: <i>bonded</i> when it still holds a bond, does
+not move away faster than {REBOUND_FRACTION:.0%} of the impact speed, and the bonds it holds can stop it (its
+separation energy 1/2 m v<sub>rel</sub><sup>2</sup>, v<sub>rel</sub> its vertical velocity away from what it
+landed on, at most the held bonds' fracture capacity, bonds &times; G<sub>c</sub> &times; l<sub>0</sub><sup>dim-1</sup>,
+both in {unit}); bonded area fraction = bonded SPH pairs / contact pairs.</p>"""
+            + _table(["v [m/s]", "particle", "pair", "outcome", "bonds", "contact pairs", "bonded area fraction [1]",
+                      "final v [m/s]", "separation energy / bond capacity [1]"], rows, "Bond outcome per particle"))
+
+
 # ---- erosion and the window [v_cr, v_er] (issue 13 items 4 and 5) ----
 def _erosion_section(res, figs, window, outcomes) -> tuple[str, list]:
     """The erosion table, the three windows side by side and the outcome map figure."""
@@ -372,6 +396,7 @@ def _erosion_section(res, figs, window, outcomes) -> tuple[str, list]:
                          windows.describe_erosion_velocity(e, v_max), ew,
                          "n/a" if est is None else f"{est.v_crit:.0f}", "n/a" if est is None else f"{est.v_erosion:.0f}"])
     bonding = study.bonding.enabled
+    bond_html = _bond_table(res, study) if bonding else ""
     deposit = ("Deposited mass: the mass of the particles whose bond outcome is <i>bonded</i>." if bonding else
                "<b>Bonding is off in this study: no particle deposits</b> (the engine has no adhesion without "
                "[bonding]), so any target mass lost counts as erosion and there is no simulated v<sub>cr</sub>.")
@@ -392,6 +417,7 @@ when the target mass lost to it exceeds what it deposits (substrate loss goes to
 particle landing on the substrate; a particle target's loss is the debris leaving its top cap). The
 erosion velocity of a pair is the lowest studied speed at which the pair erodes or one of its particles
 shatters (docs/erosion.md).</p>
+{bond_html}
 {_table(["v [m/s]", f"substrate removed [{unit}]", "removed SPH particles", "removed / powder mass [1]",
          f"deposited [{unit}]"] + [f"p{lab}: fragments / outside largest [1] / failed [1], state" for lab in labels],
         rows, "Erosion at the end time")}

@@ -16,6 +16,7 @@ import contextlib
 import dataclasses
 import functools
 import json
+import math
 import os
 import re
 import sys
@@ -661,6 +662,11 @@ def open_results(path: str | os.PathLike) -> Results:
     return Results(path)
 
 
+def _finite_or_none(x: float):
+    """x, or None (JSON null) for NaN and infinity, which JSON has no value for."""
+    return x if math.isfinite(x) else None
+
+
 def critical(study, out: str | os.PathLike | None = None, *, tol: float = 10.0, jobs: int = 0,
              progress: bool = True, max_runs: int = 40) -> dict:
     """Critical velocity per (particle material, target material): the lowest impact speed at
@@ -734,7 +740,8 @@ def critical(study, out: str | os.PathLike | None = None, *, tol: float = 10.0, 
     data["windows"] = win
     data["bond_outcomes"] = {  # per speed and particle: bonded (area fraction) or rebounded
         f"{v:g}": {o.label: {"material": o.material, "target": o.target, "outcome": o.state,
-                             "bonded_area_fraction": o.area_fraction}
+                             "bonded_area_fraction": o.area_fraction,
+                             "separation_energy_over_bond_capacity": _finite_or_none(o.capacity_ratio)}
                    for o in outs}
         for v, outs in sorted(by_v.items())}
     path.write_text(json.dumps(data, indent=2, allow_nan=True) + "\n")

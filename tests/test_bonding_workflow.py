@@ -6,6 +6,7 @@ import math
 import re
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 import coldspray
@@ -144,6 +145,9 @@ def test_a_real_impact_bonds_above_and_rebounds_below(tmp_path, capsys):
     slow, fast = res.bond_outcome(300.0)[0], res.bond_outcome(700.0)[0]
     assert slow.state == "rebounded" and slow.bonds == 0
     assert fast.state == "bonded" and fast.bonds > 0 and 0.0 < fast.area_fraction <= 1.0
+    # 2D: each bond's area is l0 = 1 um per metre of depth, G_c 1000 J/m^2
+    assert fast.bond_capacity == pytest.approx(fast.bonds * 1000.0 * 1e-6)
+    assert fast.capacity_ratio < 1.0
     for v in (300.0, 700.0):
         e = res.energies(v)
         assert res.energy_balance_error(v) < 0.005  # ETOTAL with ALLBE + ALLBD closes
@@ -169,6 +173,12 @@ def test_a_real_impact_bonds_above_and_rebounds_below(tmp_path, capsys):
     summary = json.loads((tmp_path / "res" / "summary.json").read_text())
     assert summary["critical_velocity"]["Cu-OFHC"]["Cu-OFHC"] == pytest.approx(v)
     assert summary["windows"]["simulation"]["Cu-OFHC"]["Cu-OFHC"]["v_cr"] == pytest.approx(v)
+    held = summary["bond_outcomes"]["700"]["1"]
+    assert held["outcome"] == "bonded" and held["separation_energy_over_bond_capacity"] < 1.0
+    assert summary["bond_outcomes"]["300"]["1"]["separation_energy_over_bond_capacity"] in (None, 0.0)
+    assert main(["report", str(tmp_path / "res")]) == 0
+    page = (tmp_path / "res" / "report.html").read_text()
+    assert "Bond outcome per particle" in page and "bonded area fraction [1]" in page
 
 
 def test_an_open_bracket_says_which_field_to_extend():
@@ -193,3 +203,59 @@ def test_critical_cli_says_the_bracket_is_open_low_when_the_slowest_speed_bonds(
     assert line.startswith("critical velocity: Cu-OFHC on Cu-OFHC: at most 700 m/s"), line
     assert "open low" in line and "add a lower speed to the study's `velocities`" in line
     assert not (tmp_path / "res" / "critical").exists()  # no bisection: there is no rebounding speed
+
+
+def _end_case(study, velocity, end_v, bonds, pairs):
+    """A finished case of `study` at `velocity` [m/s] whose particles end with vertical velocity
+    end_v[label] [m/s] and hold bonds[label] bonds of pairs[label] contact pairs."""
+    from coldspray.workflow.store import CaseData
+    one = np.array([0.0, 1e-9])
+    vel = {lab: np.array([[0.0, 0.0, -velocity], [0.0, 0.0, v]])[:, -study.dimension:]
+           for lab, v in end_v.items()}
+    iface = {f"p{lab}": {"IFBONDS": np.array([0.0, bonds[lab]]), "IFPAIRS": np.array([0.0, pairs[lab]])}
+             for lab in end_v}
+    return CaseData(velocity=velocity, status="ok", cause="", wall_time=1.0, steps=2, end_time=1e-9,
+                    time=one, step=np.array([0, 1]), dt=one, energy={}, energy_notes={}, velocity_of=vel,
+                    centre_of={}, frames=[], interface=iface)
+
+
+def test_a_particle_stays_bonded_only_if_its_bonds_can_stop_it():
+    """Cu 12 um on Cu, 3D, 20 bonds of G_c 10 J/m^2 over l0^2 = (1.5 um)^2 each: a capacity of
+    20 x 10 x 2.25e-12 = 4.5e-10 J stops a sphere of 8960 x pi/6 x (12 um)^3 = 8.11e-12 kg moving
+    away at up to sqrt(2 x 4.5e-10 / 8.11e-12) = 10.5 m/s, below the rebound rule's 2 % of
+    600 m/s (12 m/s): between the two only the bonds' capacity decides."""
+    study = coldspray.load_study("cu-cu-12um-bond")
+    assert study.spacing == pytest.approx(1.5e-6)
+    m = study.materials["Cu-OFHC"].density * math.pi / 6.0 * 12e-6 ** 3
+    cap = 20 * 10.0 * 1.5e-6 ** 2
+    v_hold = math.sqrt(2.0 * cap / m)
+    assert 10.0 < v_hold < 11.0
+    for v_end, state in ((0.9 * v_hold, "bonded"), (1.1 * v_hold, "rebounded"), (-3.0, "bonded")):
+        o, = ab.outcomes(_end_case(study, 600.0, {"1": v_end}, {"1": 20}, {"1": 40}), study)
+        assert o.state == state, (v_end, o)
+        assert o.bond_capacity == pytest.approx(cap)
+        assert o.separation_energy == pytest.approx(0.5 * m * max(v_end, 0.0) ** 2)
+        assert o.area_fraction == pytest.approx(0.5)
+    o, = ab.outcomes(_end_case(study, 600.0, {"1": 1.0}, {"1": 0}, {"1": 40}), study)
+    assert o.state == "rebounded" and o.capacity_ratio == math.inf
+    o, = ab.outcomes(_end_case(study, 600.0, {"1": 13.0}, {"1": 1e6}, {"1": 1e6}), study)
+    assert o.state == "rebounded" and o.capacity_ratio < 1.0  # the 2 % rule still applies
+
+
+def test_the_separation_speed_is_taken_against_the_particle_it_landed_on():
+    """seed-3d: an Al particle above a Ti particle that both move up at 10 m/s is not separating
+    from it (no separation energy), one that moves up alone is."""
+    study = coldspray.load_study("seed-3d")
+    from coldspray.analysis.interface import target_bodies
+    below = target_bodies(study)
+    al = next(p.label for p in study.particles if below[p.label] != "substrate")
+    ti = below[al]
+    speeds = {p.label: 0.0 for p in study.particles}
+    bonds = {p.label: 5 for p in study.particles}
+    together = ab.outcomes(_end_case(study, 700.0, {**speeds, al: 10.0, ti: 10.0}, bonds, bonds), study)
+    alone = ab.outcomes(_end_case(study, 700.0, {**speeds, al: 10.0}, bonds, bonds), study)
+    pick = {o.label: o for o in together}
+    assert pick[al].separation_energy == 0.0 and pick[al].state == "bonded"
+    m = study.materials[pick[al].material].density * math.pi / 6.0 * next(
+        p.diameter for p in study.particles if p.label == al) ** 3
+    assert {o.label: o for o in alone}[al].separation_energy == pytest.approx(0.5 * m * 100.0)
