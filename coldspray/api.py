@@ -328,14 +328,26 @@ def dry_run(study, out: str | os.PathLike | None = None, *, jobs: int = 0,
                 target.parent.mkdir(exist_ok=True)
                 write_text_whole(target, decks[v].render())
                 written[v] = target
-    say("per case (estimates: the CFL step at the start, and a measured cost per particle-step "
-        "on one idle core; the step shrinks as the bodies compress):")
+    # cases already finished here say what this machine really takes: scale the plans by them
+    finished = []
+    for v in sorted(done):
+        c = store.read_case(v)
+        finished.append((cost.case_plan(study, v), c.wall_time, c.steps))
+    scale = cost.measured_scale(finished)
+    if scale is None:
+        say("per case (estimates: the CFL step at the start, and a measured cost per particle-step "
+            "on one idle core; the step shrinks as the bodies compress):")
+    else:
+        say(f"per case (estimates: the plan from the CFL step at the start and the idle-core cost per "
+            f"particle-step, times {scale[0]:.2f}, the median of real over planned wall time of the "
+            f"{scale[1]} case(s) already finished in this folder):")
     total, plans = 0.0, {}
     for v in study.velocities:
         if v in done:
             say(f"  {v:8g} m/s: already in {store.path}, not run again")
             continue
-        plans[v] = plan = cost.case_plan(study, v)
+        plans[v] = plan = cost.case_plan(study, v) if scale is None else cost.scaled_plan(
+            cost.case_plan(study, v), scale[0])
         total += plan.wall_time
         say(f"  {plan.describe()}; deck {written[v]}")
     workers = max(1, min(jobs or (os.cpu_count() or 1), len(todo) or 1))

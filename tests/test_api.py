@@ -170,3 +170,23 @@ def test_with_table_validates_substrate_and_contact_values_as_a_file_would():
     assert bench.study_with("seed-2d", [900.0], 20e-9, ["timestep_safety=0.05"]).numerics.timestep_safety == 0.05
     with pytest.raises(SystemExit, match=r"--set timestep_safety=5: .*numerics\.timestep_safety.*allowed"):
         bench.study_with("seed-2d", [900.0], 20e-9, ["timestep_safety=5"])
+
+
+@pytest.mark.lammps
+def test_dry_run_scales_its_estimate_by_the_cases_finished_in_the_folder(tmp_path):
+    """After a real case the estimate of the others is the plan times that case's real over
+    planned wall time (this machine, as loaded, and the step that shrank), and it says so."""
+    from conftest import elastic_study_text
+    from coldspray.workflow import cost
+    from coldspray.workflow.config import parse_study
+    first = parse_study(elastic_study_text(end_time=10e-9), source="elastic-2d.toml")  # 50 m/s
+    study = parse_study(elastic_study_text(end_time=10e-9).replace("velocities = [50.0]", "velocities = [50.0, 80.0]"),
+                        source="elastic-2d.toml")
+    coldspray.run_study(first, tmp_path / "o", progress=False)
+    case = coldspray.open_results(tmp_path / "o").case(50.0)
+    factor = case.wall_time / cost.case_plan(study, 50.0).wall_time
+    plan = coldspray.dry_run(study, tmp_path / "o", jobs=1)
+    assert plan.done == (50.0,) and sorted(plan.plans) == [80.0]
+    assert plan.plans[80.0].wall_time == pytest.approx(cost.case_plan(study, 80.0).wall_time * factor)
+    assert f"times {factor:.2f}, the median of real over planned wall time of the 1 case(s) already " \
+           "finished in this folder" in plan.text
