@@ -16,6 +16,7 @@ import contextlib
 import dataclasses
 import functools
 import json
+import math
 import os
 import re
 import sys
@@ -327,14 +328,26 @@ def dry_run(study, out: str | os.PathLike | None = None, *, jobs: int = 0,
                 target.parent.mkdir(exist_ok=True)
                 write_text_whole(target, decks[v].render())
                 written[v] = target
-    say("per case (estimates: the CFL step at the start, and a measured cost per particle-step "
-        "on one idle core; the step shrinks as the bodies compress):")
+    # cases already finished here say what this machine really takes: scale the plans by them
+    finished = []
+    for v in sorted(done):
+        c = store.read_case(v)
+        finished.append((cost.case_plan(study, v), c.wall_time, c.steps))
+    scale = cost.measured_scale(finished)
+    if scale is None:
+        say("per case (estimates: the CFL step at the start, and a measured cost per particle-step "
+            "on one idle core; the step shrinks as the bodies compress):")
+    else:
+        say(f"per case (estimates: the plan from the CFL step at the start and the idle-core cost per "
+            f"particle-step, times {scale[0]:.2f}, the median of real over planned wall time of the "
+            f"{scale[1]} case(s) already finished in this folder):")
     total, plans = 0.0, {}
     for v in study.velocities:
         if v in done:
             say(f"  {v:8g} m/s: already in {store.path}, not run again")
             continue
-        plans[v] = plan = cost.case_plan(study, v)
+        plans[v] = plan = cost.case_plan(study, v) if scale is None else cost.scaled_plan(
+            cost.case_plan(study, v), scale[0])
         total += plan.wall_time
         say(f"  {plan.describe()}; deck {written[v]}")
     workers = max(1, min(jobs or (os.cpu_count() or 1), len(todo) or 1))
@@ -661,6 +674,11 @@ def open_results(path: str | os.PathLike) -> Results:
     return Results(path)
 
 
+def _finite_or_none(x: float):
+    """x, or None (JSON null) for NaN and infinity, which JSON has no value for."""
+    return x if math.isfinite(x) else None
+
+
 def critical(study, out: str | os.PathLike | None = None, *, tol: float = 10.0, jobs: int = 0,
              progress: bool = True, max_runs: int = 40) -> dict:
     """Critical velocity per (particle material, target material): the lowest impact speed at
@@ -734,7 +752,8 @@ def critical(study, out: str | os.PathLike | None = None, *, tol: float = 10.0, 
     data["windows"] = win
     data["bond_outcomes"] = {  # per speed and particle: bonded (area fraction) or rebounded
         f"{v:g}": {o.label: {"material": o.material, "target": o.target, "outcome": o.state,
-                             "bonded_area_fraction": o.area_fraction}
+                             "bonded_area_fraction": o.area_fraction,
+                             "separation_energy_over_bond_capacity": _finite_or_none(o.capacity_ratio)}
                    for o in outs}
         for v, outs in sorted(by_v.items())}
     path.write_text(json.dumps(data, indent=2, allow_nan=True) + "\n")
