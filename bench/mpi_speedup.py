@@ -4,7 +4,7 @@
 
     python bench/mpi_speedup.py [--velocity 700] [--end-time 20e-9] [--repeats 5]
 
-Prints median wall times, the speed-up (target >= 1.7 on 2 cores) as the ratio of the medians
+Prints median wall times, the speed-up (issue 15 item 2: >= 1.85 on 2 cores) as the ratio of the medians
 and as the median of the ratios of back-to-back 1-rank / 2-rank runs, and the end-state energy
 difference (target within 0.5 %).
 """
@@ -50,7 +50,7 @@ def main():
     # the 2-rank run right after it cancels most of that drift
     paired = [t1 / t2 for t1, t2 in zip(times[1], times[2])]
     print(f"  speed-up {m1 / m2:.2f} (ratio of medians); paired runs {[round(x, 2) for x in paired]}, "
-          f"median {median(paired):.2f} (target >= 1.7)")
+          f"median {median(paired):.2f} (issue 15 item 2: >= 1.85)")
     # stock smd/adjust_dt picks slightly different steps on 2 ranks, so the runs end at slightly
     # different times: compare at the same physical time (the earlier of the two end times)
     t_end = min(final[1].time[-1], final[2].time[-1])
