@@ -58,6 +58,12 @@ class BondOutcome:
             return self.separation_energy / self.bond_capacity
         return math.inf if self.separation_energy > 0.0 else 0.0
 
+    @property
+    def capacity_text(self) -> str:
+        """capacity_ratio as the tables print it: 'n/a', 'no bond' or 3 significant digits."""
+        r = self.capacity_ratio
+        return "n/a" if r != r else ("no bond" if r == math.inf else f"{r:.3g}")
+
 
 def outcomes(case, study) -> list[BondOutcome]:
     """Per particle at the end time; [] when the case has no bond counts (bonding off)."""

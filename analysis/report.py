@@ -10,7 +10,6 @@ from __future__ import annotations
 import base64
 import datetime as _dt
 import html
-import math
 from pathlib import Path
 
 from coldspray.workflow import engines
@@ -344,10 +343,9 @@ def _bond_table(res, study) -> str:
     rows = []
     for c in sorted((c for c in res.cases if c.status == "ok"), key=lambda c: c.velocity):
         for o in outcomes(c, study):
-            ratio = o.capacity_ratio
             rows.append([f"{c.velocity:.0f}", o.label, f"{o.material} on {o.target}", o.state, f"{o.bonds:.0f}",
                          f"{o.pairs:.0f}", f"{o.area_fraction:.2f}", f"{o.final_velocity:+.1f}",
-                         "n/a" if ratio != ratio else ("no bond" if ratio == math.inf else f"{ratio:.3g}")])
+                         o.capacity_text])
     if not rows:
         return ""
     unit = "J/m" if study.dimension == 2 else "J"

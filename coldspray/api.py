@@ -16,7 +16,6 @@ import contextlib
 import dataclasses
 import functools
 import json
-import math
 import os
 import re
 import sys
@@ -329,11 +328,7 @@ def dry_run(study, out: str | os.PathLike | None = None, *, jobs: int = 0,
                 write_text_whole(target, decks[v].render())
                 written[v] = target
     # cases already finished here say what this machine really takes: scale the plans by them
-    finished = []
-    for v in sorted(done):
-        c = store.read_case(v)
-        finished.append((cost.case_plan(study, v), c.wall_time, c.steps))
-    scale = cost.measured_scale(finished)
+    scale = cost.measured_scale([(cost.case_plan(study, v), store.wall_time(v)) for v in sorted(done)])
     if scale is None:
         say("per case (estimates: the CFL step at the start, and a measured cost per particle-step "
             "on one idle core; the step shrinks as the bodies compress):")
@@ -346,8 +341,8 @@ def dry_run(study, out: str | os.PathLike | None = None, *, jobs: int = 0,
         if v in done:
             say(f"  {v:8g} m/s: already in {store.path}, not run again")
             continue
-        plans[v] = plan = cost.case_plan(study, v) if scale is None else cost.scaled_plan(
-            cost.case_plan(study, v), scale[0])
+        plan = cost.case_plan(study, v)
+        plans[v] = plan = plan if scale is None else dataclasses.replace(plan, wall_time=plan.wall_time * scale[0])
         total += plan.wall_time
         say(f"  {plan.describe()}; deck {written[v]}")
     workers = max(1, min(jobs or (os.cpu_count() or 1), len(todo) or 1))
@@ -674,11 +669,6 @@ def open_results(path: str | os.PathLike) -> Results:
     return Results(path)
 
 
-def _finite_or_none(x: float):
-    """x, or None (JSON null) for NaN and infinity, which JSON has no value for."""
-    return x if math.isfinite(x) else None
-
-
 def critical(study, out: str | os.PathLike | None = None, *, tol: float = 10.0, jobs: int = 0,
              progress: bool = True, max_runs: int = 40) -> dict:
     """Critical velocity per (particle material, target material): the lowest impact speed at
@@ -694,6 +684,7 @@ def critical(study, out: str | os.PathLike | None = None, *, tol: float = 10.0, 
     import json
     import math
     from coldspray.analysis.bonding import critical_bracket, outcomes, pair_bonded
+    from coldspray.analysis.strict_json import num
     if not study.bonding.enabled:
         raise StudyError("needs [bonding] enabled = true in the study: without bonds every "
                          "particle rebounds", source=study.source, field="bonding.enabled")
@@ -753,7 +744,7 @@ def critical(study, out: str | os.PathLike | None = None, *, tol: float = 10.0, 
     data["bond_outcomes"] = {  # per speed and particle: bonded (area fraction) or rebounded
         f"{v:g}": {o.label: {"material": o.material, "target": o.target, "outcome": o.state,
                              "bonded_area_fraction": o.area_fraction,
-                             "separation_energy_over_bond_capacity": _finite_or_none(o.capacity_ratio)}
+                             "separation_energy_over_bond_capacity": num(o.capacity_ratio)}
                    for o in outs}
         for v, outs in sorted(by_v.items())}
     path.write_text(json.dumps(data, indent=2, allow_nan=True) + "\n")

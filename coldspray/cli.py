@@ -235,10 +235,8 @@ def _print_bond_outcomes(res) -> None:
     print(f"{'v [m/s]':>8} {'particle':>8} {'material':>9} {'on':>9} {'outcome':>9} {'bonds':>6} "
           f"{'pairs':>6} {'fraction':>8} {'v end [m/s]':>11} {'E/cap [1]':>9}")
     for v, o in rows:
-        r = o.capacity_ratio
-        ratio = "n/a" if r != r else ("no bond" if r == float("inf") else f"{r:.3g}")
         print(f"{v:8.0f} {o.label:>8} {o.material:>9} {o.target:>9} {o.state:>9} {o.bonds:6.0f} "
-              f"{o.pairs:6.0f} {o.area_fraction:8.2f} {o.final_velocity:11.1f} {ratio:>9}")
+              f"{o.pairs:6.0f} {o.area_fraction:8.2f} {o.final_velocity:11.1f} {o.capacity_text:>9}")
     for (m, t), v in sorted(res.critical_velocity().items()):
         print(f"lowest studied speed from which it stays bonded: {m} on {t}: "
               + (f"{v:g} m/s" if v == v else "none"))

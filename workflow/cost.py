@@ -5,6 +5,7 @@ memory. A run above the particle limit is refused unless the user raises it (--m
 from __future__ import annotations
 
 import math
+import statistics
 from dataclasses import dataclass
 
 from .config import Study
@@ -114,22 +115,11 @@ def duration_text(seconds: float) -> str:
     return f"{seconds / 3600:.1f} h"
 
 
+
 def measured_scale(finished) -> tuple[float, int] | None:
     """(median of wall time over planned wall time, cases) of finished cases, each given as
-    (CasePlan, wall_time [s], steps): how far this machine, loaded as it was, and the step that
-    shrank as the bodies compressed, put the real cases from their plan. None without a usable case.
-    Each case ran with as many cases at once as `coldspray run` started; its wall time is its own."""
-    ratios = sorted(w / p.wall_time for p, w, steps in finished
-                    if p.wall_time > 0.0 and w > 0.0 and steps > 0)
-    if not ratios:
-        return None
-    mid = len(ratios) // 2
-    med = ratios[mid] if len(ratios) % 2 else 0.5 * (ratios[mid - 1] + ratios[mid])
-    return med, len(ratios)
-
-
-def scaled_plan(plan: CasePlan, factor: float) -> CasePlan:
-    """The plan with its wall time scaled by `factor` (measured_scale)."""
-    return CasePlan(velocity=plan.velocity, particles=plan.particles, dt=plan.dt, steps=plan.steps,
-                    wall_time=plan.wall_time * factor)
-
+    (CasePlan, wall_time [s]): how far this machine, loaded as it was, and the step that shrank as
+    the bodies compressed, put the real cases from their plan. None without a usable case. Each
+    case ran with as many cases at once as `coldspray run` started; its wall time is its own."""
+    ratios = [w / p.wall_time for p, w in finished if p.wall_time > 0.0 and w > 0.0]
+    return (statistics.median(ratios), len(ratios)) if ratios else None

@@ -151,6 +151,11 @@ class Store:
             g = fh["cases"].get(case_key(velocity))
             return None if g is None else str(g.attrs["status"])
 
+    def wall_time(self, velocity: float) -> float:
+        """s, the stored wall time of a case (its attribute only, no arrays read)."""
+        with self._read() as fh:
+            return float(fh["cases"][case_key(velocity)].attrs["wall_time"])
+
     def write_case(self, case: CaseData, energy_unit: str) -> None:
         with self._rewrite() as fh:
             cases = fh.require_group("cases")
