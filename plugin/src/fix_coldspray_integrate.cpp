@@ -275,17 +275,19 @@ void FixColdsprayIntegrate::end_of_step()
   if (adaptive) reset_timestep_size();
 }
 
-// Sets update->dt to safety * (smallest CFL estimate of the coldspray pair styles).
+// Sets update->dt to safety * (smallest CFL estimate of the coldspray pair styles), and at most
+// the stability bound of coldspray/tlsph's strain operators (which carries its own margin).
 // update_time() is called first so thermo `time` stays right when dt changes.
 void FixColdsprayIntegrate::reset_timestep_size()
 {
-  double dtlocal = std::numeric_limits<double>::max();
-  if (tlsph) dtlocal = std::min(dtlocal, tlsph->dt_estimate());
-  if (contact) dtlocal = std::min(dtlocal, contact->dt_estimate());
-  double dtglobal;
-  MPI_Allreduce(&dtlocal, &dtglobal, 1, MPI_DOUBLE, MPI_MIN, world);
-  if (dtglobal >= std::numeric_limits<double>::max()) return;    // nothing interacts yet
-  double dtnew = std::min(safety * dtglobal, dtmax);
+  const double big = std::numeric_limits<double>::max();
+  double dtlocal[2] = {big, big}, dtglobal[2];
+  if (tlsph) dtlocal[0] = std::min(dtlocal[0], tlsph->dt_estimate());
+  if (contact) dtlocal[0] = std::min(dtlocal[0], contact->dt_estimate());
+  if (tlsph) dtlocal[1] = tlsph->dt_stability();
+  MPI_Allreduce(dtlocal, dtglobal, 2, MPI_DOUBLE, MPI_MIN, world);
+  if (dtglobal[0] >= big) return;    // nothing interacts yet
+  double dtnew = std::min(std::min(safety * dtglobal[0], dtglobal[1]), dtmax);
   if (dtnew < dtmin)
     error->all(FLERR, "fix coldspray/integrate: time step {} fell below dtmin {}; a particle is "
                "probably crushed (check contact stiffness and impact speed)", dtnew, dtmin);

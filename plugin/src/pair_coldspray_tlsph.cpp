@@ -47,6 +47,12 @@ static constexpr double SHAPE_MIN_DET = 1.0e-10;    // |det A| below this: singu
 static constexpr double SPARSE_MIN_DET = 0.02;    // ... or below this with few partners
 static constexpr double HG_PLASTIC_STRAIN = 1.0e-3;    // pairs beyond it get viscous hourglass control
 static constexpr double HG_DAMP_MAX = 0.5;    // largest dt x viscous hourglass rate (explicit damper limit)
+// fraction of the estimated stability limit of a particle's own strain operator that the step may
+// take (constitutive_update). 1: the estimate is itself on the safe side; the two seed-2d edge
+// particles that went unstable (1000 m/s, safety 0.4) sat at 1.7 and 1.8 times it while their
+// oscillation grew (docs/numerics.md). 0.5 took 1.6 times the steps of 1 there, for the same
+// energy balance.
+static constexpr double OP_MARGIN = 1.0;
 // values per partner entry in the threaded force pass (force_pass: pair_terms)
 static constexpr int NPAIRBUF = 11;
 
@@ -61,7 +67,7 @@ static inline double error_along(const double *T, const double *X, const double 
 
 PairColdsprayTLSPH::PairColdsprayTLSPH(LAMMPS *lmp) :
     Pair(lmp), refupdate_strain(0.0), cfl_visc(1.2), update_pending(0), nmax(0), nmax_lcur(0), Fdef(nullptr), Mfor(nullptr),
-    Bmat(nullptr), Fdot(nullptr), Lcur(nullptr), valid(nullptr), hgrate(nullptr), qmises(nullptr), hgstiff(nullptr), dtcfl(BIG), maxrad(0.0), maxrad0(0.0), support_growth(1.0), comm_mode(0), fixint(nullptr),
+    Bmat(nullptr), Fdot(nullptr), Lcur(nullptr), valid(nullptr), hgrate(nullptr), qmises(nullptr), hgstiff(nullptr), dtcfl(BIG), maxrad(0.0), dtstab(BIG), maxrad0(0.0), support_growth(1.0), comm_mode(0), fixint(nullptr),
     nupdates(0), partners_ncalls(-1), shape_dirty(true), hg_viscous(2), visc_pairwise(0), visc_heat(0),
     friction_heat(1), hg_current(0), hg_flow(0.0), hg_damage(0), hg_tangent(0), ref_stretch(0), ref_per_body(0), maxmol(0), nthreads(1),
     gather_dirty(true), tcond(nullptr), nmax_cond(0), lost_total(0), lost_warned(0)
@@ -786,22 +792,28 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
     // partner count, and the rate sum_j c_ij / m_i [1/s] at which the viscous hourglass control
     // would damp a particle if all its pairs were plastic (c_ij of force_pass with intact = 1)
     std::vector<int> np(nlocal, 0);
+    // sum_j V_j g_ij of each particle (before B; the kernel gradient of partner j seen from i is
+    // -g of the entry in j's row), for the self term of opwave
+    std::vector<double> gsum(3 * (size_t) nlocal, 0.0);
     double *rmass = atom->rmass;
     if (threaded) {
 #pragma omp parallel for num_threads(nthreads) schedule(static)
       for (int i = 0; i < nlocal; i++) {
         hgrate[i] = 0.0;
+        double *gs = &gsum[3 * (size_t) i];
         in_entry_order(
             i,
             [&](int kp) {
               np[i]++;
               const Partner &P = partners[kp];
               hgrate[i] += viscous_hg_coefficient(i, P.j, P.w, R2_of(P)) / rmass[i];
+              for (int c = 0; c < 3; c++) gs[c] += vfrac[P.j] * P.g[c];
             },
             [&](int g) {
               np[i]++;
               const Partner &P = partners[gentry[g]];
               hgrate[i] += viscous_hg_coefficient(gowner[g], i, P.w, R2_of(P)) / rmass[i];
+              for (int c = 0; c < 3; c++) gs[c] -= vfrac[gowner[g]] * P.g[c];
             });
       }
     } else {
@@ -814,9 +826,11 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
           const double cij = viscous_hg_coefficient(i, j, P.w, R2_of(P));
           np[i]++;
           hgrate[i] += cij / rmass[i];
+          for (int c = 0; c < 3; c++) gsum[3 * (size_t) i + c] += vfrac[j] * P.g[c];
           if (j < nlocal) {
             np[j]++;
             hgrate[j] += cij / rmass[j];
+            for (int c = 0; c < 3; c++) gsum[3 * (size_t) j + c] -= vfrac[i] * P.g[c];
           }
         }
       }
@@ -842,6 +856,43 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
       }
       state[i][ST_NPART] = np[i];
     }
+
+    // opwave (header): how much F_i changes when one particle of its support moves by a unit
+    // displacement, |B_i^T g| V_j for partner j and |B_i^T sum_j V_j g_ij| for i itself. It sets the
+    // frequency of the stiffest mode the particle's own stress can drive (constitutive_update).
+    // A maximum is exact in any order; the sum gsum was taken in entry order.
+    auto btg = [&](int i, const double *g) {
+      const double *Bm = Bmat[i];
+      double u2 = 0.0;
+      for (int b = 0; b < 3; b++) {
+        const double u = Bm[b] * g[0] + Bm[3 + b] * g[1] + Bm[6 + b] * g[2];
+        u2 += u * u;
+      }
+      return sqrt(u2);
+    };
+    opwave.assign(nlocal, 0.0);
+    if (threaded) {
+#pragma omp parallel for num_threads(nthreads) schedule(static)
+      for (int i = 0; i < nlocal; i++) {
+        double m = 0.0;
+        in_entry_order(
+            i, [&](int kp) { m = std::max(m, vfrac[partners[kp].j] * btg(i, partners[kp].g)); },
+            [&](int g) { m = std::max(m, vfrac[gowner[g]] * btg(i, partners[gentry[g]].g)); });
+        opwave[i] = m;
+      }
+    } else {
+      for (int ii = 0; ii < inum; ii++) {
+        const int i = ilist[ii];
+        for (int k = pstart[ii]; k < pstart[ii + 1]; k++) {
+          const Partner &P = partners[k];
+          opwave[i] = std::max(opwave[i], vfrac[P.j] * btg(i, P.g));
+          if (P.j < nlocal) opwave[P.j] = std::max(opwave[P.j], vfrac[i] * btg(P.j, P.g));
+        }
+      }
+    }
+#pragma omp parallel for num_threads(nthreads) schedule(static)
+    for (int i = 0; i < nlocal; i++)
+      opwave[i] = (state[i][ST_NPART] > 0) ? opwave[i] + btg(i, &gsum[3 * (size_t) i]) : 0.0;
     shape_dirty = false;
     // A is scratch of the rebuild (B is kept): its 9 doubles per particle go back until the next
     std::vector<double>().swap(shapeA);
@@ -923,11 +974,11 @@ void PairColdsprayTLSPH::constitutive_update(double **state, bool advance)
   int *type = atom->type;
   const int nlocal = atom->nlocal;
   const double dt = update->dt;
-  double dtlow = BIG;
+  double dtlow = BIG, dtstablow = BIG;
 
   // per particle, each thread its own; dynamic: plastic particles (JC return map) cost more and
   // sit together in the impact zone
-#pragma omp parallel for num_threads(nthreads) schedule(dynamic, 256) reduction(min : dtlow)
+#pragma omp parallel for num_threads(nthreads) schedule(dynamic, 256) reduction(min : dtlow, dtstablow)
   for (int i = 0; i < nlocal; i++) {
     const Material &M = mat[type[i]];
     double *st = state[i];
@@ -1117,8 +1168,26 @@ void PairColdsprayTLSPH::constitutive_update(double **state, bool advance)
       dti = 2.0 * std::min(radius[i], maxrad0) / (chg + vmag) * (sqrt(1.0 + xi * xi) - xi);
     }
     dtlow = std::min(dtlow, dti);
+    // Stability of the particle's own strain operator. The CFL above assumes the spacing of a
+    // populated body; a particle at an edge with few partners and an ill-conditioned B changes
+    // its F up to 10 times more per unit displacement (opwave up to 10 / spacing), and its stress
+    // drives a mode of frequency up to about c opwave, which the explicit step must resolve:
+    // dt < 2 / (c opwave) (sqrt(1 + xi^2) - xi), xi the damping fraction of the bulk viscosity in
+    // that mode (L opwave / 2 times the Abaqus fraction, which assumes opwave = 2 / L). Without
+    // it seed-2d at 1000 m/s blew up at safety 0.4 (an Al edge particle with 6 partners, opwave
+    // 10 / spacing, at 1.7 x this limit: docs/numerics.md, "The default time step"). A failed
+    // particle (D = 1: no deviatoric stress, pressure in compression only) is left out: failed
+    // particles past 2.9 x the limit stayed bounded. This is a stability limit, taken with its own
+    // margin (OP_MARGIN), not times the fix's safety factor; inside a body (opwave 0.35 /
+    // spacing) it lies far above the CFL step.
+    if (st[ST_DAMAGE] < 1.0 && opwave[i] > 0.0) {
+      const double xis = visc_pairwise ? 0.0
+          : 0.5 * Lc * opwave[i] * (M.bv1 + M.bv2 * M.bv2 * Lc * std::max(0.0, -st_trD(Fdot[i], Finv)) / c);
+      dtstablow = std::min(dtstablow, OP_MARGIN * 2.0 / (c * opwave[i]) * (sqrt(1.0 + xis * xis) - xis));
+    }
   }
   dtcfl = dtlow;
+  dtstab = dtstablow;
 }
 
 void PairColdsprayTLSPH::force_pass(double **state, bool advance)
@@ -1494,6 +1563,7 @@ double PairColdsprayTLSPH::memory_usage()
           sizeof(int) + (double) gowner.capacity() * sizeof(int) + (double) xbuf.capacity() * sizeof(double) +
       (double) (xidx.capacity() + xlist.capacity() + xown.capacity() + xbefore.capacity() + xafter.capacity() + pblock.capacity()) * sizeof(int);
   return 40.0 * nmax * sizeof(double) + 9.0 * nmax_lcur * sizeof(double) + (double) partners.capacity() * sizeof(Partner) +
+      (double) opwave.capacity() * sizeof(double) +
       (double) shapeA.capacity() * sizeof(double) + gather;
 }
 

@@ -66,6 +66,9 @@ class PairColdsprayTLSPH : public Pair {
   void *extract(const char *, int &) override;
 
   double dt_estimate() const { return dtcfl; }
+  // the stability bound of the particles' own strain operator [s], already with its margin: fix
+  // coldspray/integrate takes it as it is, not times its safety factor (see constitutive_update)
+  double dt_stability() const { return dtstab; }
   bool reference_update_pending() const { return update_pending != 0; }
   int reference_updates() const { return nupdates; }
   double initial_support() const { return maxrad0; }
@@ -93,6 +96,12 @@ class PairColdsprayTLSPH : public Pair {
   double *qmises;             // von Mises stress of the step [Pa] (ghosts too): flow-stress bound of hgflow
   double *hgstiff;            // sqrt(G_ep / G) of a yielding particle, 1 otherwise (ghosts too): hgstiffness tangent
   double dtcfl, maxrad;
+  double dtstab;              // smallest stability bound of the particles' strain operators, with its margin [s]
+  // per owned particle, set at each shape rebuild: the largest change of F_i per unit displacement
+  // of one particle of its support, |s_i| + max_j V_j |B_i^T g_ij| with s_i = B_i^T sum_j V_j g_ij
+  // (the particle's own displacement) [1/m]; 0.35 / spacing inside a 2D body, 1.7 at an edge, up to 10 / spacing
+  // at an edge with few partners and an ill-conditioned B. 0 for a detached particle.
+  std::vector<double> opwave;
   double maxrad0;             // largest kernel support radius at the first run [m]
   double support_growth;      // cap on support growth at reference updates, x maxrad0 (1: fixed)
   int comm_mode;              // 0: F, M, damage, valid, hgrate, Fdot, plastic strain; 1: F only
