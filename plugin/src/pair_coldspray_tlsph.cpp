@@ -1175,7 +1175,7 @@ void PairColdsprayTLSPH::constitutive_update(double **state, bool advance)
     // dt < 2 / (c opwave) (sqrt(1 + xi^2) - xi), xi the damping fraction of the bulk viscosity in
     // that mode (L opwave / 2 times the Abaqus fraction, which assumes opwave = 2 / L). Without
     // it seed-2d at 1000 m/s blew up at safety 0.4 (an Al edge particle with 6 partners, opwave
-    // 10 / spacing, at 1.7 x this limit: docs/numerics.md, "The default time step"). A failed
+    // 10 / spacing, at 1.7 x this limit: docs/numerics.md, "The seed-2d blow-up"). A failed
     // particle (D = 1: no deviatoric stress, pressure in compression only) is left out: failed
     // particles past 2.9 x the limit stayed bounded. This is a stability limit, taken with its own
     // margin (OP_MARGIN), not times the fix's safety factor; inside a body (opwave 0.35 /
