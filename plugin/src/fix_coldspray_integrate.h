@@ -59,6 +59,10 @@ class FixColdsprayIntegrate : public Fix {
   // this step's force call and booked (then cleared) in final_integrate; rows for the owned
   // atoms only (chan_rows >= nlocal, sized before each force call)
   double **chan;
+  // pair coldspray/contact's spring law: adds amount [J] to particle i's ALLFD (the change of the
+  // energy its tangential springs hold, which the booked friction work contains), with the heat
+  // that friction makes (frictionheat); writes row i only
+  void adjust_friction(int i, double amount) { book_channel(i, coldspray::CH_FD, amount); }
   double elapsed;       // physical time integrated by this fix [s]
   bigint lost_last, lost_total;
 

@@ -38,6 +38,7 @@
 #include "coldspray_state.h"
 #include "coldspray_threads.h"
 #include "fix_coldspray_integrate.h"
+#include "neigh_history_view.h"
 #include "pair_coldspray_tlsph.h"
 
 #include "atom.h"
@@ -60,7 +61,8 @@ using namespace coldspray;
 
 PairColdsprayContact::PairColdsprayContact(LAMMPS *lmp) :
     Pair(lmp), Ec(nullptr), mu(nullptr), kfac(nullptr), mu_default(0.3), kfac_default(1.0),
-    maxrad(0.0), dtcfl(std::numeric_limits<double>::max()), hertz(0), fixint(nullptr),
+    maxrad(0.0), dtcfl(std::numeric_limits<double>::max()), hertz(0), spring(1), ktratio(0.8),
+    fix_history(nullptr), fixint(nullptr),
     bstrain(nullptr), bstrength(nullptr), benergy(nullptr), bondany(0), nmax_bond(0),
     bond_ep(nullptr), bond_free(nullptr), nformed(0), nbroken(0), noverflow(0), overflow_warned(0)
 {
@@ -68,6 +70,16 @@ PairColdsprayContact::PairColdsprayContact(LAMMPS *lmp) :
   single_enable = 0;
   restartinfo = 0;
   no_virial_fdotr_compute = 1;
+  // spring-law history: j's view of a pair is not simply minus i's (transfer_history); kept for
+  // every listed pair that the pass marked touching (no use of the neighbour build's contact bit)
+  nondefault_history_transfer = 1;
+  beyond_contact = 1;
+  // a placeholder for fix NEIGH_HISTORY, created now so that the fix keeps this place in the fix
+  // list (as LAMMPS' granular pairs do); replaced at init when the spring law is on. One fixed ID
+  // (not numbered per pair instance), so a restart file's history finds its fix in a new process.
+  if (modify->get_fix_by_id(HISTORY_ID) || modify->get_fix_by_id(std::string(HISTORY_ID) + "_DUMMY"))
+    error->all(FLERR, "pair_style coldspray/contact: only one coldspray/contact style per run");
+  modify->add_fix(std::string(HISTORY_ID) + "_DUMMY all DUMMY");
 }
 
 PairColdsprayContact::~PairColdsprayContact()
@@ -84,6 +96,14 @@ PairColdsprayContact::~PairColdsprayContact()
   }
   memory->destroy(bond_ep);
   memory->destroy(bond_free);
+  const std::string hid = fix_history ? std::string(HISTORY_ID) : std::string(HISTORY_ID) + "_DUMMY";
+  if (modify->get_fix_by_id(hid)) modify->delete_fix(hid);
+}
+
+void PairColdsprayContact::transfer_history(double *source, double *target, int, int)
+{
+  for (int a = 0; a < 3; a++) target[a] = -source[a];
+  target[3] = source[3];
 }
 
 void PairColdsprayContact::allocate()
@@ -117,8 +137,17 @@ void PairColdsprayContact::settings(int narg, char **arg)
       if (strcmp(arg[iarg + 1], "penalty") == 0) hertz = 0;
       else if (strcmp(arg[iarg + 1], "hertz") == 0) hertz = 1;
       else error->all(FLERR, "pair_style coldspray/contact: law must be penalty or hertz");
+    } else if (strcmp(arg[iarg], "tangential") == 0) {
+      if (strcmp(arg[iarg + 1], "spring") == 0) spring = 1;
+      else if (strcmp(arg[iarg + 1], "rate") == 0) spring = 0;
+      else error->all(FLERR, "pair_style coldspray/contact: tangential must be spring or rate, got {}", arg[iarg + 1]);
+    } else if (strcmp(arg[iarg], "ktratio") == 0) {
+      ktratio = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (!(ktratio > 0.0))
+        error->all(FLERR, "pair_style coldspray/contact: ktratio must be > 0, got {}", ktratio);
     } else
-      error->all(FLERR, "pair_style coldspray/contact: unknown keyword {}; use mu, kfac or law", arg[iarg]);
+      error->all(FLERR, "pair_style coldspray/contact: unknown keyword {}; use mu, kfac, law, tangential or ktratio",
+                 arg[iarg]);
   }
 }
 
@@ -176,7 +205,22 @@ void PairColdsprayContact::init_style()
   if (hertz && domain->dimension != 3)
     error->all(FLERR, "pair_style coldspray/contact law hertz is 3D only; use the default penalty law in 2D");
   bondany = 0;    // set again by init_one
-  neighbor->add_request(this, NeighConst::REQ_SIZE);
+  neighbor->add_request(this, spring ? NeighConst::REQ_SIZE | NeighConst::REQ_HISTORY : NeighConst::REQ_SIZE);
+  if (spring && !fix_history) {
+    Fix *fx = modify->replace_fix(std::string(HISTORY_ID) + "_DUMMY",
+                                  fmt::format("{} all NEIGH_HISTORY {}", HISTORY_ID, HIST), 1);
+    auto *h = static_cast<NeighHistoryView *>(fx);
+    // the values fix NEIGH_HISTORY's constructor sets: a wheel whose class is laid out otherwise
+    // is refused here, before its memory is read as this layout
+    if (!fx || strcmp(fx->style, "NEIGH_HISTORY") != 0 || h->dnum != HIST || h->newton_pair != 0 ||
+        h->pair != nullptr || h->firstflag != nullptr || h->firstvalue != nullptr)
+      error->all(FLERR, "pair_style coldspray/contact tangential spring: fix NEIGH_HISTORY of this LAMMPS "
+                 "is not laid out as in lammps 2025.7.22 (plugin/src/neigh_history_view.h); use tangential rate");
+    h->pair = this;
+    fix_history = h;
+  }
+  if (!spring && fix_history)
+    error->all(FLERR, "pair_style coldspray/contact: tangential rate after spring needs a new pair_style command");
   nthreads = thread_count(comm->nthreads);
   cand_ncalls = -1;    // neighbour lists are rebuilt (and ncalls reset) after an init
   double rloc = 0.0;
@@ -292,18 +336,73 @@ PairColdsprayContact::Normal PairColdsprayContact::normal_force(int ti, int tj, 
 }
 
 PairColdsprayContact::Friction PairColdsprayContact::friction(int ti, int tj, const double *vi, const double *vj,
-                                                              const double *n, double meff, double fn,
-                                                              double dt) const
+                                                              const double *n, double meff, double fn, double kn,
+                                                              double dt, double *hist, bool advance,
+                                                              double &dtmin) const
 {
-  Friction fr;
+  Friction fr{{0.0, 0.0, 0.0}, 0.0, 0.0, 0.0, false};
   const double vr[3] = {vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]};
   const double vn = vr[0] * n[0] + vr[1] * n[1] + vr[2] * n[2];
-  for (int a = 0; a < 3; a++) fr.vt[a] = vr[a] - vn * n[a];
-  fr.vtm = sqrt(fr.vt[0] * fr.vt[0] + fr.vt[1] * fr.vt[1] + fr.vt[2] * fr.vt[2]);
-  fr.ft = 0.0;
-  if (fr.vtm > 0.0 && mu[ti][tj] > 0.0 && dt > 0.0 && fn > 0.0)
-    fr.ft = std::min(mu[ti][tj] * fn, 0.5 * meff * fr.vtm / dt);
+  double vt[3];
+  for (int a = 0; a < 3; a++) vt[a] = vr[a] - vn * n[a];
+  if (!hist) {
+    // rate law: opposite the sliding velocity, capped at half of it removed per step
+    const double vtm = sqrt(vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2]);
+    if (vtm > 0.0 && mu[ti][tj] > 0.0 && dt > 0.0 && fn > 0.0) {
+      const double ft = std::min(mu[ti][tj] * fn, 0.5 * meff * vtm / dt);
+      for (int a = 0; a < 3; a++) fr.f[a] = -(ft * vt[a] / vtm);
+      fr.pw = ft * vtm;
+      fr.acts = ft > 0.0;
+    }
+    return fr;
+  }
+  const double es_old = hist[3];
+  if (!(fn > 0.0) || !(mu[ti][tj] > 0.0) || !(kn > 0.0)) {    // no Coulomb limit: nothing can stick
+    fr.des = -release(hist);
+    fr.acts = fr.des != 0.0;
+    return fr;
+  }
+  const double kt = ktratio * kn;
+  dtmin = std::min(dtmin, 2.0 * sqrt(meff / kt));    // Verlet limit of the tangential spring
+  double xi[3] = {hist[0], hist[1], hist[2]};
+  if (advance) {
+    // the displacement stored on the last step's tangent plane, turned into this one at its length
+    // (the pair's rotation), then the relative tangential motion of the step, which is the drift's
+    // (the force-time velocity is v(n+1/2))
+    const double len2 = xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2];
+    if (len2 > 0.0) {
+      const double xn = xi[0] * n[0] + xi[1] * n[1] + xi[2] * n[2];
+      for (int a = 0; a < 3; a++) xi[a] -= xn * n[a];
+      const double p2 = xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2];
+      const double sc = p2 > 0.0 ? sqrt(len2 / p2) : 0.0;
+      for (int a = 0; a < 3; a++) xi[a] *= sc;
+    }
+    for (int a = 0; a < 3; a++) xi[a] += vt[a] * dt;
+  }
+  // Coulomb limit: a trial force beyond mu F_n slips, the spring keeps mu F_n / k_t of stretch
+  const double x2 = xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2];
+  const double xmax = mu[ti][tj] * fn / kt;
+  if (x2 > xmax * xmax) {
+    const double sc = xmax / sqrt(x2);
+    for (int a = 0; a < 3; a++) xi[a] *= sc;
+  }
+  for (int a = 0; a < 3; a++) {
+    fr.f[a] = -kt * xi[a];
+    hist[a] = xi[a];
+  }
+  fr.es = 0.5 * kt * (xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2]);
+  fr.des = fr.es - es_old;
+  hist[3] = fr.es;
+  fr.pw = -(fr.f[0] * vt[0] + fr.f[1] * vt[1] + fr.f[2] * vt[2]);
+  fr.acts = true;
   return fr;
+}
+
+double PairColdsprayContact::release(double *hist)
+{
+  const double es = hist[3];
+  for (int a = 0; a < HIST; a++) hist[a] = 0.0;
+  return es;
 }
 
 // Plastic strain and free bond slots of every particle at the start of the contact pass, local
@@ -388,32 +487,39 @@ void PairColdsprayContact::compute(int eflag, int vflag)
     int *numneigh = list->numneigh, **firstneigh = list->firstneigh;
     cstart.assign(inum + 1, 0);
     cj.clear();
-    auto rows = [&](int lo, int hi, std::vector<int> &out) {
+    cjj.clear();
+    auto rows = [&](int lo, int hi, std::vector<int> &out, std::vector<int> &outjj) {
     for (int ii = lo; ii < hi; ii++) {
       const int i = ilist[ii];
       cstart[ii] = (int) out.size();
       int *jlist = firstneigh[i];
       for (int jj = 0; jj < numneigh[i]; jj++) {
         const int j = jlist[jj] & NEIGHMASK;
-        if (molecule[i] != molecule[j]) out.push_back(j);
+        if (molecule[i] != molecule[j]) {
+          out.push_back(j);
+          outjj.push_back(jj);
+        }
       }
     }
     };
     if (nthreads > 1) {
       // one block of consecutive rows per thread, joined in block order: the one-thread list
       const int nb = nthreads;
-      std::vector<std::vector<int>> part(nb);
+      std::vector<std::vector<int>> part(nb), partjj(nb);
       std::vector<size_t> off(nb + 1, 0);
 #pragma omp parallel for num_threads(nthreads) schedule(static, 1)
-      for (int b = 0; b < nb; b++) rows((int) ((long) inum * b / nb), (int) ((long) inum * (b + 1) / nb), part[b]);
+      for (int b = 0; b < nb; b++)
+        rows((int) ((long) inum * b / nb), (int) ((long) inum * (b + 1) / nb), part[b], partjj[b]);
       for (int b = 0; b < nb; b++) off[b + 1] = off[b] + part[b].size();
       cj.resize(off[nb]);
+      cjj.resize(off[nb]);
       for (int b = 0; b < nb; b++) {
         std::copy(part[b].begin(), part[b].end(), cj.begin() + off[b]);
+        std::copy(partjj[b].begin(), partjj[b].end(), cjj.begin() + off[b]);
         for (int ii = (int) ((long) inum * b / nb); ii < (int) ((long) inum * (b + 1) / nb); ii++) cstart[ii] += (int) off[b];
       }
     } else
-      rows(0, inum, cj);
+      rows(0, inum, cj, cjj);
     cstart[inum] = (int) cj.size();
     cand_ncalls = neighbor->ncalls;
     if (threaded) build_contact_gather();
@@ -422,6 +528,8 @@ void PairColdsprayContact::compute(int eflag, int vflag)
     compute_threaded(state, advance);
     return;
   }
+  int **touch = spring ? fix_history->firstflag : nullptr;
+  double **hvalue = spring ? fix_history->firstvalue : nullptr;
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
     for (int jj = cstart[ii]; jj < cstart[ii + 1]; jj++) {
@@ -430,6 +538,22 @@ void PairColdsprayContact::compute(int eflag, int vflag)
       const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
       const double l0 = rc[i] + rc[j];
       const int ti = type[i], tj = type[j];
+      // the pair's tangential-spring history (spring law); a pair out of overlap has none
+      double *hist = spring ? &hvalue[i][HIST * cjj[jj]] : nullptr;
+      if (spring) {
+        const bool over = r2 < l0 * l0 && r2 > 0.0;
+        if (!over && touch[i][cjj[jj]]) {
+          // the pair came apart in this step: its spring energy goes to ALLFD (it slips off at
+          // mu F_n -> 0)
+          const double es = release(hist);
+          touch[i][cjj[jj]] = 0;
+          if (state && es != 0.0) {
+            fixint->adjust_friction(i, 0.5 * es);
+            if (j < nlocal) fixint->adjust_friction(j, 0.5 * es);
+          }
+        }
+        if (over) touch[i][cjj[jj]] = 1;
+      }
       // bond slots of this pair (the same bond is kept in both particles' state)
       int si = -1, sj = -1;
       if (bondany && state[i][ST_NBOND] > 0.0) si = find_slot(state[i], tag[j]);
@@ -492,35 +616,42 @@ void PairColdsprayContact::compute(int eflag, int vflag)
         continue;
       }
 
-      const Friction fr = friction(ti, tj, vest[i], vest[j], n, meff, fn, dt);
+      // (a bonded pair out of overlap has fn = 0: no Coulomb limit, its spring was released above)
+      const Friction fr = friction(ti, tj, vest[i], vest[j], n, meff, fn, nc.k, dt, hist, advance, dtcfl);
       double fi[3];
-      for (int a = 0; a < 3; a++) fi[a] = (fcoh - fn) * n[a] - fr.along(a);
+      for (int a = 0; a < 3; a++) fi[a] = (fcoh - fn) * n[a] + fr.f[a];
       for (int a = 0; a < 3; a++) f[i][a] += fi[a];
       if (j < nlocal)
         for (int a = 0; a < 3; a++) f[j][a] -= fi[a];
 
-      if (eflag_global) eng_vdwl += ((j < nlocal) ? 1.0 : 0.5) * (ece + ebe);
+      if (eflag_global) eng_vdwl += ((j < nlocal) ? 1.0 : 0.5) * (ece + fr.es + ebe);
       if (state) {
         // friction work: booked exactly by fix coldspray/integrate in its kicks (it heats the
-        // particles there); here the friction force on each particle and the pair's dissipated
-        // power at the force-time velocity, ft |v_t|, half to each
-        if (advance && fr.acts()) {
-          const double pfd = 0.5 * fr.ft * fr.vtm;
+        // particles there); here the friction force on each particle and the power the pair's
+        // friction takes from them at the force-time velocity, half to each. Spring law: of that
+        // work, what the spring holds now is contact elastic energy (ALLCE), so its change is
+        // taken off ALLFD, which keeps the slip dissipation only
+        if (advance && fr.acts) {
+          const double pfd = 0.5 * fr.pw;
           double *ci = &fixint->chan[i][CH_FD * CHAN_STRIDE];
-          for (int a = 0; a < 3; a++) ci[a] -= fr.along(a);
+          for (int a = 0; a < 3; a++) ci[a] += fr.f[a];
           ci[3] += pfd;
           if (j < nlocal) {
             double *cj2 = &fixint->chan[j][CH_FD * CHAN_STRIDE];
-            for (int a = 0; a < 3; a++) cj2[a] += fr.along(a);
+            for (int a = 0; a < 3; a++) cj2[a] -= fr.f[a];
             cj2[3] += pfd;
           }
         }
-        state[i][ST_CE] += 0.5 * ece;
+        if (fr.des != 0.0) {
+          fixint->adjust_friction(i, -0.5 * fr.des);
+          if (j < nlocal) fixint->adjust_friction(j, -0.5 * fr.des);
+        }
+        state[i][ST_CE] += 0.5 * (ece + fr.es);
         state[i][ST_BE] += 0.5 * ebe;
         state[i][ST_BD] += 0.5 * ebd;
         state[i][ST_NCONT] += 1.0;
         if (j < nlocal) {
-          state[j][ST_CE] += 0.5 * ece;
+          state[j][ST_CE] += 0.5 * (ece + fr.es);
           state[j][ST_BE] += 0.5 * ebe;
           state[j][ST_BD] += 0.5 * ebd;
           state[j][ST_NCONT] += 1.0;
@@ -574,11 +705,16 @@ void PairColdsprayContact::compute_threaded(double **state, bool advance)
   const int inum = list->inum;
   int *ilist = list->ilist;
   // per candidate: force on i (3), its friction part (3), the friction power (half of the pair's,
-  // at the force-time velocity), the contact energy, touching (1) or not (0)
-  constexpr int NB = 9;
+  // at the force-time velocity), the contact energy, touching (1) or not (0), the spring law's
+  // change of stored energy (taken off ALLFD, as in compute())
+  constexpr int NB = 10;
   cbuf.resize(NB * cj.size());
   double *buf = cbuf.data();
   double dtlow = dtcfl;
+  // the spring law's history: each candidate has its own neighbour entry, written by its row's
+  // thread only
+  int **touch = spring ? fix_history->firstflag : nullptr;
+  double **hvalue = spring ? fix_history->firstvalue : nullptr;
 
 #pragma omp parallel for num_threads(nthreads) schedule(dynamic, 64) reduction(min : dtlow)
   for (int ii = 0; ii < inum; ii++) {
@@ -587,10 +723,20 @@ void PairColdsprayContact::compute_threaded(double **state, bool advance)
       const int j = cj[jj];
       double *b = &buf[NB * (size_t) jj];
       b[8] = 0.0;    // not touching: nothing to add
+      b[9] = 0.0;
       const double d[3] = {x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]};
       const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
       const double l0 = rc[i] + rc[j];
       const int ti = type[i], tj = type[j];
+      double *hist = spring ? &hvalue[i][HIST * cjj[jj]] : nullptr;
+      if (spring) {
+        const bool over = r2 < l0 * l0 && r2 > 0.0;
+        if (!over && touch[i][cjj[jj]]) {    // came apart: the spring energy goes to ALLFD
+          b[9] = -release(hist);
+          touch[i][cjj[jj]] = 0;
+        }
+        if (over) touch[i][cjj[jj]] = 1;
+      }
       if (r2 >= l0 * l0 || r2 <= 0.0) continue;
       const double r = sqrt(r2);
       const double n[3] = {d[0] / r, d[1] / r, d[2] / r};
@@ -599,15 +745,16 @@ void PairColdsprayContact::compute_threaded(double **state, bool advance)
       const double meff = rmass[i] * rmass[j] / (rmass[i] + rmass[j]);
       const double area = (dim == 2) ? l0 : l0 * l0;
       const Normal nc = normal_force(ti, tj, rc[i], rc[j], delta, area, meff, dtlow);
-      const Friction fr = friction(ti, tj, vest[i], vest[j], n, meff, nc.fn, dt);
+      const Friction fr = friction(ti, tj, vest[i], vest[j], n, meff, nc.fn, nc.k, dt, hist, advance, dtlow);
       // (0.0 - fn): the one-thread expression with no cohesive force, so the same bits
-      for (int a = 0; a < 3; a++) b[a] = (0.0 - nc.fn) * n[a] - fr.along(a);
+      for (int a = 0; a < 3; a++) b[a] = (0.0 - nc.fn) * n[a] + fr.f[a];
       // friction work: booked exactly by fix coldspray/integrate in its kicks (as in compute())
-      const bool fric = advance && fr.acts();
-      for (int a = 0; a < 3; a++) b[3 + a] = fric ? -fr.along(a) : 0.0;
-      b[6] = fric ? 0.5 * fr.ft * fr.vtm : 0.0;
-      b[7] = nc.ece;
+      const bool fric = advance && fr.acts;
+      for (int a = 0; a < 3; a++) b[3 + a] = fric ? fr.f[a] : 0.0;
+      b[6] = fric ? 0.5 * fr.pw : 0.0;
+      b[7] = nc.ece + fr.es;
       b[8] = 1.0;
+      b[9] = fr.des;
     }
   }
   dtcfl = dtlow;
@@ -622,6 +769,7 @@ void PairColdsprayContact::compute_threaded(double **state, bool advance)
     for (int g = cgstart[i]; g < cgstart[i + 1]; g++) {
       const int c = cgentry[g];
       const double *b = &buf[NB * (size_t) c];
+      if (state && b[9] != 0.0) fixint->adjust_friction(i, -0.5 * b[9]);
       if (b[8] == 0.0) continue;
       const double sgn = (cowner[c] == i) ? 1.0 : -1.0;
       for (int a = 0; a < 3; a++) f[i][a] += sgn * b[a];

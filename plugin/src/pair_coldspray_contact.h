@@ -23,11 +23,23 @@ class PairColdsprayContact : public Pair {
   int pack_forward_comm(int, int *, double *, int, int *) override;
   void unpack_forward_comm(int, int, double *) override;
   double memory_usage() override;
+  // history of a spring-law pair as the other particle sees it: the displacement of j relative to
+  // i is minus that of i relative to j, the stored energy is the same
+  void transfer_history(double *source, double *target, int, int) override;
 
  protected:
   double **Ec, **mu, **kfac;    // per type pair: stiffness modulus, friction coefficient, scale
   double mu_default, kfac_default, maxrad, dtcfl;
   int hertz;    // 0: linear penalty (default), 1: Hertz law (3D only)
+  // tangential law: 1 spring (Cundall-Strack stick spring with a Coulomb slip limit, per-pair
+  // history in fix NEIGH_HISTORY), 0 rate (the slip-rate cap m_eff |v_t| / (2 dt))
+  int spring;
+  double ktratio;    // tangential spring stiffness / normal contact stiffness of the pair
+  // per-pair history of the spring law, HIST values per neighbour entry: the tangential elastic
+  // displacement of i relative to j [m] (3) and the spring energy booked for it [J]
+  static constexpr int HIST = 4;
+  class NeighHistoryView *fix_history;
+  static constexpr const char *HISTORY_ID = "COLDSPRAY_CONTACT_HISTORY";
   class FixColdsprayIntegrate *fixint;
   void allocate();
   // The contact law of one touching pair, shared by the one-thread and the threaded pass (the same
@@ -40,17 +52,26 @@ class PairColdsprayContact : public Pair {
   Normal normal_force(int ti, int tj, double rci, double rcj, double delta, double area, double meff,
                       double &dtmin) const;
   struct Friction {
-    double vt[3], vtm, ft;    // tangential velocity of i relative to j [m/s], its magnitude, |F_t| [N]
-    // friction force component a on i is minus this [N]
-    double along(int a) const { return vtm > 0.0 ? ft * vt[a] / vtm : 0.0; }
-    bool acts() const { return vtm > 0.0 && ft > 0.0; }
+    double f[3];    // friction force on i [N] (on j: minus it)
+    double pw;      // power the pair's friction takes from the particles at the force-time velocity,
+                    // -f.(v_i - v_j) [W]: booked (as ALLFD) by fix coldspray/integrate in its kicks
+    double es;      // spring law: elastic energy of the tangential spring after this step [J] (ALLCE)
+    double des;     // spring law: its change in this call [J], taken off ALLFD (the stored part)
+    bool acts;      // a force or a stored energy to book
   };
-  // regularised Coulomb friction: |F_t| = mu F_n, at most what stops the pair's sliding in two steps
+  // Coulomb friction. rate law (hist null): |F_t| = mu F_n, at most what stops the pair's sliding
+  // in two steps. spring law: hist holds the pair's elastic tangential displacement xi, turned into
+  // the current tangent plane and advanced by v_t dt (advance), F_t = -k_t xi with
+  // k_t = ktratio x kn, and xi scaled back to mu F_n / k_t when the pair slips; lowers dtmin [s] to
+  // the Verlet limit of the tangential spring
   Friction friction(int ti, int tj, const double *vi, const double *vj, const double *n, double meff,
-                    double fn, double dt) const;
+                    double fn, double kn, double dt, double *hist, bool advance, double &dtmin) const;
+  // a spring-law pair that no longer touches: its history is cleared, the stored energy released
+  static double release(double *hist);
   // pairs of different bodies in the neighbour list: partners of ilist[ii] are cj[cstart[ii] ..
-  // cstart[ii+1]), valid while neighbor->ncalls == cand_ncalls
-  std::vector<int> cstart, cj;
+  // cstart[ii+1]), valid while neighbor->ncalls == cand_ncalls; cjj: each candidate's entry in its
+  // neighbour-list row (where fix NEIGH_HISTORY keeps the pair's history)
+  std::vector<int> cstart, cj, cjj;
   bigint cand_ncalls = -1;
   // OpenMP threads (no bonding only: bonds change both particles' slots in list order): each
   // candidate's terms once into cbuf, then each owned particle adds its candidates in ascending
@@ -58,7 +79,7 @@ class PairColdsprayContact : public Pair {
   // cgentry[cgstart[i] .. cgstart[i+1]): candidates of owned particle i, ascending.
   int nthreads = 1;
   std::vector<int> cowner, cgstart, cgentry;
-  std::vector<double> cbuf;    // per candidate: force on the owner (3), ALLCE, ALLFD shares, touching (0/1)
+  std::vector<double> cbuf;    // per candidate: force on the owner (3), ALLCE, ALLFD shares, touching (0/1), stored-energy change
   void build_contact_gather();
   void compute_threaded(double **state, bool advance);
 
