@@ -117,3 +117,28 @@ def test_later_hourglass_keys_at_their_default_keep_the_digest(key, default, oth
     new = parse_study(SEED.replace("[numerics]\n", f'[numerics]\n{key} = "{other}"\n'))
     assert getattr(new.numerics, key) == other
     assert base.digest() == same.digest() != new.digest()
+
+
+def test_friction_law_option_reaches_the_deck_and_rate_keeps_the_old_digest():
+    """contact.tangential: the spring law (default) and its stiffness ratio are written into the
+    pair style; the rate law computes what the engine did before the option existed, so it keeps
+    the set-up (and digest) of a study without the keys; a bad value is refused naming both."""
+    from coldspray.workflow.deck import build_deck
+
+    def with_contact(extra):
+        return parse_study(SEED.replace("[contact]\n", "[contact]\n" + extra))
+
+    spring, rate = parse_study(SEED), with_contact('tangential = "rate"\n')
+    soft = with_contact("tangential_stiffness = 0.5\n")
+    assert spring.contact.tangential == "spring" and spring.contact.tangential_stiffness == 0.8
+    assert "tangential" not in rate.setup()["contact"]
+    assert len({spring.digest(), rate.digest(), soft.digest()}) == 3
+    assert with_contact('tangential = "rate"\ntangential_stiffness = 0.5\n').digest() == rate.digest()
+    def pair_lines(study):
+        return "\n".join(line for sec in build_deck(study, 700.0).sections for line in sec.commands)
+
+    assert "coldspray/contact mu ${mu} tangential spring ktratio 0.8" in pair_lines(spring)
+    assert "tangential rate" in pair_lines(rate)
+    assert "ktratio 0.5" in pair_lines(soft)
+    refuse(SEED.replace("[contact]\n", '[contact]\ntangential = "stick"\n'),
+           "contact.tangential", "'stick'", "'spring', 'rate'")

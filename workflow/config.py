@@ -49,6 +49,8 @@ class Substrate:
 class Contact:
     friction: float = 0.0  # Coulomb coefficient between bodies (needs engine "coldspray")
     stiffness: float = 1.0  # contact stiffness as a multiple of the softer body's E
+    tangential: str = "spring"  # friction law: "spring" (stick spring + Coulomb slip) or "rate" (old)
+    tangential_stiffness: float = 0.8  # spring law: tangential / normal contact stiffness of a pair
 
 
 @dataclass(frozen=True)
@@ -130,6 +132,11 @@ class Study:
         for key in ("hourglass_damage", "hourglass_stiffness"):
             if payload["numerics"].get(key) == defaults[key]:
                 payload["numerics"].pop(key)
+        if payload["contact"].get("tangential") == "rate":
+            # the friction law the engine had before the spring law existed: the same numbers, so
+            # the same digest (the spring's stiffness ratio plays no part in it)
+            payload["contact"].pop("tangential")
+            payload["contact"].pop("tangential_stiffness")
         if not self.bonding.enabled:
             payload.pop("bonding")  # a study without bonding keeps the set-up it had before
         payload["materials"] = {n: m.si_values() for n, m in sorted(self.materials.items())}
@@ -220,6 +227,14 @@ CONTACT_FIELDS = {
                       help="default 0.3 on the coldspray engine (the shipped studies' value), 0 on stock"),
     "stiffness": Field("float", default=1.0, low=0.0, high=100.0, low_open=True,
                        help="multiple of the softer body's Young's modulus"),
+    "tangential": Field("str", default="spring", choices=("spring", "rate"),
+                        help="friction law of coldspray/contact: a tangential stick spring per touching "
+                        "pair with Coulomb slip (no time step in it), or the older slip-rate cap "
+                        "m_eff |v_t| / (2 dt); coldspray engine"),
+    # 0.8 = 2(1 - nu)/(2 - nu) at nu = 1/3, Mindlin's tangential/normal ratio of elastic spheres
+    "tangential_stiffness": Field("float", default=0.8, low=0.0, high=10.0, low_open=True,
+                                  help="spring law: tangential spring stiffness / normal contact "
+                                  "stiffness of the pair; coldspray engine"),
 }
 
 NUMERICS_FIELDS = {

@@ -1,14 +1,20 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 // pair_style coldspray/contact [mu <default 0.3>] [kfac <default 1.0>] [law penalty|hertz]
+//                              [tangential spring|rate] [ktratio <default 0.8>]
 // pair_coeff I J E <modulus> [mu <v>] [kfac <v>] [bond_strain <eps_b> bond_strength <sigma_c> bond_energy <G_c>]
 //
 // Acts only between particles of different molecule IDs. Normal force: linear penalty
 //   F_n = kfac * E * A_c / l0 * delta,  delta = rc_i + rc_j - r,  l0 = rc_i + rc_j,
 // with A_c = l0^2 in 3D and A_c = l0 * (unit thickness) in 2D, so the contact is as stiff as a
 // slab of material of thickness l0 in both dimensions (a 3D Hertz law used per unit thickness
-// is about 1/l0 too soft in SI units). Tangential: Coulomb friction |F_t| = mu F_n, capped at
-// the force that would stop the relative sliding of the pair within two steps (regularises
-// sticking). Elastic contact energy goes to ALLCE, friction work to ALLFD.
+// is about 1/l0 too soft in SI units). Tangential (`tangential spring`, default): a stick spring
+// per touching pair, F_t = -k_t xi with xi the pair's elastic tangential displacement (history in
+// fix NEIGH_HISTORY; turned into the current tangent plane and advanced by v_t dt each step) and
+// k_t = ktratio x the normal stiffness, scaled back to the Coulomb limit |F_t| = mu F_n when the
+// pair slips (Cundall & Strack 1979): no time step in the stick law. `tangential rate`: the older
+// |F_t| = mu F_n capped at the force that would stop the relative sliding of the pair within two
+// steps. Elastic contact energy (normal, and the stick springs') goes to ALLCE, the friction work
+// less what the springs hold to ALLFD.
 // law hertz (3D only): F_n = 4/3 E sqrt(r_geom) delta^1.5 with r_geom = rc_i rc_j / (rc_i + rc_j)
 // and E the effective contact modulus E* (Johnson, Contact Mechanics 1985, Eq. 4.23); stock
 // smd/hertz with parameter K corresponds to E = 0.8 K. Energy 8/15 E sqrt(r_geom) delta^2.5.

@@ -43,9 +43,11 @@ NOTES = {
     "ALLPD": "plastic dissipation of the JC radial return",
     "ALLVD": "artificial-viscosity dissipation",
     "ALLAE": "hourglass-control (artificial) energy",
-    "ALLFD": "Coulomb friction dissipation of coldspray/contact",
+    "ALLFD": "Coulomb friction dissipation of coldspray/contact (slip work; with the spring law the "
+             "energy its stick springs hold is in ALLCE)",
     "ALLDMD": "elastic energy released by fully damaged (JC failure) particles",
-    "ALLCE": "elastic energy of coldspray/contact penalty contacts",
+    "ALLCE": "elastic energy of coldspray/contact penalty contacts and of its tangential stick springs "
+             "(contact.tangential = \"spring\")",
     "ALLWK": "work done by the held bottom layers (fix coldspray/setvel)",
     "ETOTAL": "ALLKE + ALLIE + ALLFD + ALLCE - ALLWK",
 }
@@ -146,7 +148,8 @@ class ColdsprayEngine(Engine):
                 f"hgframe {num.hourglass_frame} hgflow {num.hourglass_flow:.10g} "
                 f"hgdamage {num.hourglass_damage} hgstiffness {num.hourglass_stiffness} "
                 f"vischeat {yn[num.viscous_heating]} frictionheat {yn[num.friction_heating]} &",
-                "                coldspray/contact mu ${mu}"]
+                "                coldspray/contact mu ${mu} "
+                f"tangential {c.study.contact.tangential} ktratio {c.study.contact.tangential_stiffness:.10g}"]
         for i, name in enumerate(c.body_materials, start=1):
             g = group_id(name)
             pair += [f"pair_coeff      {i} {i} coldspray/tlsph rho0 ${{rho_{g}}} E ${{E_{g}}} nu ${{nu_{g}}} "
