@@ -7,6 +7,7 @@ interface bonding on). Units: SI (m, s, m/s).
     [impact]                    shared by every pair
     dimension = 3               3 (spheres) or 2 (plane-strain discs, for cheap checks)
     friction = 0.3
+    tangential = "spring"       friction law of the contact (contact.tangential of the studies)
     block_width = 3.0           block width (and breadth) in particle diameters
     block_depth = 1.5           block depth in particle diameters
     damped_layer = 3            damped layer inside the block's bottom and sides, in SPH spacings
@@ -52,6 +53,8 @@ TOP_FIELDS = {
 IMPACT_FIELDS = {
     "dimension": Field("int", default=3, low=2, high=3, help="3 (spheres) or 2 (plane-strain discs)"),
     "friction": Field("float", default=0.3, low=0.0, high=2.0),
+    "tangential": Field("str", default="spring", choices=("spring", "rate"),
+                        help="friction law of the impact studies' contact (contact.tangential)"),
     "block_width": Field("float", default=3.0, low=1.5, high=50.0, unit="diameters"),
     "block_depth": Field("float", default=1.5, low=0.5, high=50.0, unit="diameters"),
     "damped_layer": Field("int", default=3, low=0, high=20, unit="spacings", help="0 = none"),
@@ -216,6 +219,7 @@ def study_text(spec: BuildSpec, pair: PairSpec, diameter: float) -> str:
         [contact]
         friction = {imp["friction"]!r}
         stiffness = 1.0
+        tangential = "{imp["tangential"]}"
 
         [bonding]
         enabled = true
