@@ -63,7 +63,9 @@ def test_friction_dissipates_only_when_asked(friction_pair):
     assert np.max(np.abs(no_log["ALLFD_total"])) == 0.0
     fd = yes_log["ALLFD_total"]
     assert fd[-1] > 1e-3 * yes_log["ALLKE_total"][0]  # a measurable share of the impact energy
-    assert np.all(np.diff(fd) >= 0.0)  # friction only dissipates
+    # friction only dissipates: ALLFD is the friction work less what the stick springs hold, so it
+    # falls only by the Verlet error of that stored energy (measured: 2.4e-12 J/m once, 4e-9 of ALLFD)
+    assert np.all(np.diff(fd) >= -1e-6 * fd[-1])
     assert yes.energy_error < 0.02
 
 
