@@ -86,10 +86,14 @@ def test_shipped_spec_generates_one_bonding_study_per_pair():
     mine = osp.impact_study(spec, next(p for p in spec.pairs if (p.particle, p.target) == ("Al", "Al")), 10e-6)
     a, b = same.setup(), mine.setup()
     differ = {k for k in a if a[k] != b[k]}
-    assert differ <= {"name", "description", "substrate", "contact"}, differ
+    assert differ <= {"name", "description", "substrate", "contact", "bonding"}, differ
     # and in the friction law: the shipped table was built with the rate law, which the spec pins
     # (lammps_inputs/outcomes-build.toml); the shipped study has today's default, the spring
     assert mine.contact.tangential == "rate" and same.contact.tangential == "spring"
+    # with the threshold of each law's calibration on Cu/Cu (docs/validation.md "Calibration")
+    assert (mine.bonding.strain_threshold, same.bonding.strain_threshold) == (1.43, 1.41)
+    assert {k: v for k, v in a["bonding"].items() if k != "strain_threshold"} == \
+        {k: v for k, v in b["bonding"].items() if k != "strain_threshold"}
     assert {k: v for k, v in a["contact"].items() if not k.startswith("tangential")} == b["contact"]
     for key, value in a["substrate"].items():
         assert b["substrate"][key] == (value if isinstance(value, str) else pytest.approx(value, rel=1e-12))
