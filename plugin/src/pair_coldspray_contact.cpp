@@ -411,6 +411,17 @@ double PairColdsprayContact::release(double *hist)
   return es;
 }
 
+double PairColdsprayContact::follow_touch(int &flag, double *hist, bool over)
+{
+  double es = 0.0;
+  if (!over && flag) {
+    es = release(hist);
+    flag = 0;
+  }
+  if (over) flag = 1;
+  return es;
+}
+
 // Plastic strain and free bond slots of every particle at the start of the contact pass, local
 // and ghost, so that both ranks of a pair across a rank boundary take the same bonding decision.
 void PairColdsprayContact::bond_snapshot(double **state)
@@ -547,18 +558,13 @@ void PairColdsprayContact::compute(int eflag, int vflag)
       // the pair's tangential-spring history (spring law); a pair out of overlap has none
       double *hist = spring ? &hvalue[i][HIST * cjj[jj]] : nullptr;
       if (spring) {
-        const bool over = r2 < l0 * l0 && r2 > 0.0;
-        if (!over && touch[i][cjj[jj]]) {
-          // the pair came apart in this step: its spring energy goes to ALLFD (it slips off at
-          // mu F_n -> 0)
-          const double es = release(hist);
-          touch[i][cjj[jj]] = 0;
-          if (state && es != 0.0) {
-            fixint->adjust_friction(i, 0.5 * es);
-            if (j < nlocal) fixint->adjust_friction(j, 0.5 * es);
-          }
+        // a pair that came apart in this step: its spring energy goes to ALLFD (it slips off at
+        // mu F_n -> 0)
+        const double es = follow_touch(touch[i][cjj[jj]], hist, r2 < l0 * l0 && r2 > 0.0);
+        if (state && es != 0.0) {
+          fixint->adjust_friction(i, 0.5 * es);
+          if (j < nlocal) fixint->adjust_friction(j, 0.5 * es);
         }
-        if (over) touch[i][cjj[jj]] = 1;
       }
       // bond slots of this pair (the same bond is kept in both particles' state)
       int si = -1, sj = -1;
@@ -735,14 +741,8 @@ void PairColdsprayContact::compute_threaded(double **state, bool advance)
       const double l0 = rc[i] + rc[j];
       const int ti = type[i], tj = type[j];
       double *hist = spring ? &hvalue[i][HIST * cjj[jj]] : nullptr;
-      if (spring) {
-        const bool over = r2 < l0 * l0 && r2 > 0.0;
-        if (!over && touch[i][cjj[jj]]) {    // came apart: the spring energy goes to ALLFD
-          b[9] = -release(hist);
-          touch[i][cjj[jj]] = 0;
-        }
-        if (over) touch[i][cjj[jj]] = 1;
-      }
+      // came apart: the spring energy goes to ALLFD
+      if (spring) b[9] = -follow_touch(touch[i][cjj[jj]], hist, r2 < l0 * l0 && r2 > 0.0);
       if (r2 >= l0 * l0 || r2 <= 0.0) continue;
       const double r = sqrt(r2);
       const double n[3] = {d[0] / r, d[1] / r, d[2] / r};

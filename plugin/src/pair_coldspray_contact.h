@@ -68,6 +68,9 @@ class PairColdsprayContact : public Pair {
                     double fn, double kn, double dt, double *hist, bool advance, double &dtmin) const;
   // a spring-law pair that no longer touches: its history is cleared, the stored energy released
   static double release(double *hist);
+  // the pair's touch flag follows its overlap; returns the energy release() gave back when the
+  // pair came apart in this step (0 otherwise)
+  static double follow_touch(int &flag, double *hist, bool over);
   // pairs of different bodies in the neighbour list: partners of ilist[ii] are cj[cstart[ii] ..
   // cstart[ii+1]), valid while neighbor->ncalls == cand_ncalls; cjj: each candidate's entry in its
   // neighbour-list row (where fix NEIGH_HISTORY keeps the pair's history)

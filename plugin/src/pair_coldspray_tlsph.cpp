@@ -1153,6 +1153,8 @@ void PairColdsprayTLSPH::constitutive_update(double **state, bool advance)
     // CFL on the kernel support h = 2 r with the artificial-viscosity term of Monaghan (1992):
     // dt = h / (c (1 + 1.2 q1) + |v|); the fix applies its safety factor (default 0.1).
     // Without the viscosity term the 1100 m/s disc deck went unstable.
+    // the compression rate max(0, -tr D) of the bulk viscosity's damping (both limits below)
+    const double crate = visc_pairwise ? 0.0 : std::max(0.0, -st_trD(Fdot[i], Finv));
     double dti;
     if (visc_pairwise) {
       dti = 2.0 * std::min(radius[i], maxrad0) / (c * (1.0 + cfl_visc * M.q1) + vmag);
@@ -1164,7 +1166,7 @@ void PairColdsprayTLSPH::constitutive_update(double **state, bool advance)
       // hit by a velocity step grew as (dt^2 hg) and matched between hg 1 and hg 10 with this
       // wave speed (absorb-block-2d.lammps: 2.8 % at hg 10 without it).
       const double chg = c * sqrt(1.0 + M.hg * M.E / (M.rho0 * M.cwave * M.cwave));
-      const double xi = M.bv1 + M.bv2 * M.bv2 * Lc * std::max(0.0, -st_trD(Fdot[i], Finv)) / chg;
+      const double xi = M.bv1 + M.bv2 * M.bv2 * Lc * crate / chg;
       dti = 2.0 * std::min(radius[i], maxrad0) / (chg + vmag) * (sqrt(1.0 + xi * xi) - xi);
     }
     dtlow = std::min(dtlow, dti);
@@ -1182,7 +1184,7 @@ void PairColdsprayTLSPH::constitutive_update(double **state, bool advance)
     // spacing) it lies far above the CFL step.
     if (st[ST_DAMAGE] < 1.0 && opwave[i] > 0.0) {
       const double xis = visc_pairwise ? 0.0
-          : 0.5 * Lc * opwave[i] * (M.bv1 + M.bv2 * M.bv2 * Lc * std::max(0.0, -st_trD(Fdot[i], Finv)) / c);
+          : 0.5 * Lc * opwave[i] * (M.bv1 + M.bv2 * M.bv2 * Lc * crate / c);
       dtstablow = std::min(dtstablow, OP_MARGIN * 2.0 / (c * opwave[i]) * (sqrt(1.0 + xis * xis) - xis));
     }
   }
