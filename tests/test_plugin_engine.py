@@ -99,11 +99,13 @@ def test_wave_speed_bar():
 
 def friction_run(nsteps=4800):
     lmp = ts.load_deck("friction-block-2d.lammps", v0=0)
-    # settle the block under the normal load first (damped), then launch it
+    # settle the block under the normal load first (damped), then launch it. A fix added or
+    # removed between runs takes part only after a set-up, so these runs keep `pre yes`
     lmp.command("fix damp block viscous 50.0")
-    lmp.command("run 800 pre no post no")
+    lmp.command("run 800 post no")
     lmp.command("unfix damp")
     lmp.command("velocity block set 50.0 NULL NULL sum no units box")
+    lmp.command("run 0 post no")
     r = ts.run_chunks(lmp, nsteps, 20, ["t", "vx", "fd"])
     return lmp, r
 
