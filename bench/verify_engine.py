@@ -153,10 +153,12 @@ def check_seed(quick):
 
 def check_friction():
     lmp = ts.load_deck("friction-block-2d.lammps", v0=0)
+    # settle under the load, damped; a fix added or removed between runs acts only after a set-up
     lmp.command("fix damp block viscous 50.0")
-    lmp.command("run 800 pre no post no")
+    lmp.command("run 800 post no")
     lmp.command("unfix damp")
     lmp.command("velocity block set 50.0 NULL NULL sum no units box")
+    lmp.command("run 0 post no")
     r = ts.run_chunks(lmp, 4800, 20, ["t", "vx", "fd"])
     t = np.array(r["t"]) - r["t"][0]
     vx = np.array(r["vx"])
