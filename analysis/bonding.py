@@ -140,16 +140,21 @@ def critical_velocities(by_velocity: dict) -> dict:
     return {k: critical_bracket(b)[1] for k, b in pair_bonded(by_velocity).items()}
 
 
-ONSET_REACH = 1.1  # neighbours across the interface: closer than this many lattice spacings
+# Pairs the criterion can bond: overlapping, i.e. closer than rc_i + rc_j, and the deck gives every
+# particle the contact radius 0.5 x spacing (workflow/deck.py). A wider reach counts rim pairs that
+# sit 1.05-1.09 spacings apart and never touch: with 1.1 the Cu/Cu calibration read 1.41 at 600 m/s
+# where no bond ever formed (docs/validation.md, "Why 1.41 did not bond at 600 m/s").
+ONSET_REACH = 1.0  # lattice spacings
 
 
 def onset_strain(x, types, ep, spacing: float, reach: float = ONSET_REACH) -> float:
-    """[1] the highest threshold at which a bond could have formed in this frame: the maximum over
-    pairs of SPH particles of different bodies (types) closer than reach x spacing [m] of the
-    smaller of their two plastic strains (the criterion needs both at the threshold). Read on the
-    last frame of a run without bonds, it is the interface strain that `strain_threshold` is
-    compared with (plastic strain never decreases, so the last frame holds the peak); 0 when no
-    pair is that close. x: (n, dim) positions [m]; types, ep: (n,)."""
+    """[1] the highest threshold at which a bond could form in this frame: the maximum over pairs
+    of SPH particles of different bodies (types) closer than reach x spacing [m] (default: in
+    contact) of the smaller of their two plastic strains (the criterion needs both at the
+    threshold while the pair overlaps). Plastic strain never decreases but contacts open and
+    close, so the value of a run without bonds is the maximum over its frames, a lower bound of
+    the maximum over its steps; 0 when no pair is that close. x: (n, dim) positions [m]; types,
+    ep: (n,)."""
     x, types, ep = np.asarray(x, float), np.asarray(types), np.asarray(ep, float)
     best = 0.0
     kinds = np.unique(types)

@@ -12,8 +12,8 @@ and prints one table (m/s, um) with the error against each measured range's mid-
 
 --onset STUDY runs the study without bonds (threshold 100) at its velocities (or -v) and prints
 per velocity the onset strain (analysis.bonding.onset_strain: the highest threshold at which a
-bond could have formed, on the last frame): the cheap way to read the threshold that puts the
-critical velocity at a measured speed.
+bond could have formed, pairs in contact, the maximum over the dump frames): the cheap way to
+read the threshold that puts the critical velocity at a measured speed.
 
     python bench/critical_velocity.py [--only cu,al,ti,size] [--threshold 1.3] [--tol 20]
                                       [--out results/critical]
@@ -89,7 +89,8 @@ def onset(name: str, out: Path, velocities, ppd: int) -> None:
     coldspray.run_study(study, folder, jobs=1, progress=False)
     res = coldspray.open_results(folder)
     print(f"\n{name} without bonds ({study.numerics.particles_per_diameter} per diameter): onset "
-          f"strain [1] = highest threshold at which a bond could form, last frame")
+          f"strain [1] = highest threshold at which a bond could form, pairs in contact, max over "
+          f"the frames")
     print("| v [m/s] | onset strain [1] | case |")
     print("| --- | --- | --- |")
     vs, strains = [], []
@@ -98,9 +99,9 @@ def onset(name: str, out: Path, velocities, ppd: int) -> None:
             why = c.cause or ("no frames written" if c.status == "ok" else "")
             print(f"| {c.velocity:g} | - | {c.status}{': ' + why if why else ''} |")
             continue
-        f = read_frame(folder / case_key(c.velocity) / c.frames[-1][3])
+        frames = [read_frame(folder / case_key(c.velocity) / fr[3]) for fr in c.frames]
         vs.append(c.velocity)
-        strains.append(onset_strain(f["x"], f["type"], f["c_epl"], study.spacing))
+        strains.append(max(onset_strain(f["x"], f["type"], f["c_epl"], study.spacing) for f in frames))
         print(f"| {c.velocity:g} | {strains[-1]:.3f} | {folder / case_key(c.velocity)} |")
     if len(vs) >= 3:  # the trend: the scatter about it limits how well a threshold fixes v_cr
         slope, icpt = np.polyfit(vs, strains, 1)

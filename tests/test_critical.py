@@ -57,11 +57,13 @@ def test_schmidt_formula_by_hand():
 def test_onset_strain_takes_the_weaker_side_of_the_best_cross_body_pair():
     from coldspray.analysis.bonding import onset_strain
     s = 1.0e-6  # m, lattice spacing
-    x = [[0, 0, 0], [0, 0, 1.0 * s], [3 * s, 0, 0], [3 * s, 0, 1.05 * s], [9 * s, 0, 0]]
+    x = [[0, 0, 0], [0, 0, 0.98 * s], [3 * s, 0, 0], [3 * s, 0, 1.05 * s], [9 * s, 0, 0]]
     types = [1, 2, 1, 2, 2]
     ep = [2.0, 0.8, 1.5, 1.2, 5.0]
-    # pairs within 1.1 spacings across bodies: (2.0, 0.8) -> 0.8 and (1.5, 1.2) -> 1.2; the far
-    # substrate particle with 5.0 touches nothing; same-body neighbours never count
-    assert onset_strain(x, types, ep, s) == 1.2
-    assert onset_strain(x, types, ep, s, reach=1.01) == 0.8
+    # in contact (closer than the two contact radii, 0.5 spacing each): only (2.0, 0.8) -> 0.8;
+    # the strained pair 1.05 spacings apart does not touch, so the criterion cannot bond it
+    # (a reach of 1.1 spacings counts it: 1.2); the far substrate particle with 5.0 touches
+    # nothing; same-body neighbours never count
+    assert onset_strain(x, types, ep, s) == 0.8
+    assert onset_strain(x, types, ep, s, reach=1.1) == 1.2
     assert onset_strain(x, [1, 1, 1, 1, 1], ep, s) == 0.0
