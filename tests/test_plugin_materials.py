@@ -88,7 +88,7 @@ def test_library_ti_fails_at_small_strains_away_from_compression(lib):
     """Why Ti never bonds (docs/validation.md, "Ti on Ti"): the library's Ti, through the engine's
     law at 1e8 1/s and 298 K, fails at a plastic strain of 0.18 at triaxiality +1/3, 0.23 at 0,
     and at once above ln(3)/0.48 = 2.29, where d1 + d2 exp(d3 eta) turns negative; far below
-    the bonding threshold 1.41 calibrated on Cu/Cu."""
+    the bonding threshold 1.32 calibrated on Cu/Cu."""
     from coldspray.workflow.materials import load_library
     ti = load_library()["Ti"]
     d = (ti.jc_d1, ti.jc_d2, ti.jc_d3, ti.jc_d4, ti.jc_d5)
