@@ -18,6 +18,11 @@ Columns, all at the end time unless stated:
   R end                ALLSE / (ALLPD + ALLFD), total, at the end time
   R mean10             the mean of R(t) over the last 10 ns (uniform in time)
   Tmax                 hottest particle over the run [K] (TMAX)
+  e                    restitution [1]: centre-of-mass velocity away from the target at the end
+                       over towards it at the start (analysis.restitution; the mean over the
+                       particles when there are several)
+  de5                  e's change over the last 5 ns (analysis.restitution.restitution_drift):
+                       far from 0 while the rebound is still under way at the end time
 """
 from __future__ import annotations
 
@@ -81,6 +86,7 @@ def _peak_temperature(folder: Path, v: float) -> float:
 
 def rows_of(folder: Path) -> list[dict]:
     from coldspray.analysis.energy import hourglass_ratio
+    from coldspray.analysis.restitution import restitution, restitution_drift
     from coldspray.analysis.sources import load
     res = load(folder)
     rows = []
@@ -109,6 +115,9 @@ def rows_of(folder: Path) -> list[dict]:
             balance=c.energy_error, r_end=float(r_t[-1]), r_mean=r_mean,
             r_min=float(np.nanmin(r_late)), r_max=float(np.nanmax(r_late)),
             tmax=_peak_temperature(res.folder, c.velocity),
+            e=float(np.mean(list(restitution(c).values()))) if c.velocity_of else float("nan"),
+            de=float(np.mean([restitution_drift(t, u[:, -1]) for u in c.velocity_of.values()]))
+            if c.velocity_of else float("nan"),
             t_end=float(t[-1])))
     return rows
 
@@ -116,7 +125,7 @@ def rows_of(folder: Path) -> list[dict]:
 def table(rows: list[dict], label: str = "") -> str:
     head = (f"{'study':<22} {'v [m/s]':>7} {'ALLVD/E0':>9} {'ALLAE/E0':>9} {'AE/ALLIE':>9} "
             f"{'ALLPD/E0':>9} {'ALLFD/E0':>9} {'balance':>8} {'R end':>7} {'R mean10':>8} "
-            f"{'R min10':>7} {'R max10':>7} {'Tmax [K]':>8}")
+            f"{'R min10':>7} {'R max10':>7} {'Tmax [K]':>8} {'e [1]':>7} {'de5':>7}")
     out = [head, "-" * len(head)]
     for r in rows:
         name = (label or r["study"])[:22]
@@ -125,7 +134,8 @@ def table(rows: list[dict], label: str = "") -> str:
             continue
         out.append(f"{name:<22} {r['v']:7.0f} {r['vd']:9.2%} {r['ae']:9.2%} {r['ae_ie']:9.2%} "
                    f"{r['pd']:9.2%} {r['fd']:9.2%} {r['balance']:8.3%} {r['r_end']:7.4f} "
-                   f"{r['r_mean']:8.4f} {r['r_min']:7.4f} {r['r_max']:7.4f} {r['tmax']:8.0f}")
+                   f"{r['r_mean']:8.4f} {r['r_min']:7.4f} {r['r_max']:7.4f} {r['tmax']:8.0f} "
+                   f"{r['e']:7.4f} {r['de']:+7.4f}")
     return "\n".join(out)
 
 

@@ -100,6 +100,9 @@ def test_allie_is_one_sum_of_the_stored_channels_everywhere(friction_pair):
     spec.loader.exec_module(bench)
     (row,) = bench.rows_of(out)
     assert row["ae_ie"] == pytest.approx(ratio, rel=1e-12)
+    # its restitution column is the particle's e of summary.json (from the same stored velocity)
+    (particle,) = entry["particles"]
+    assert row["e"] == pytest.approx(particle["restitution"], rel=1e-12)
 
 
 def test_plastic_impact_heats_the_particle(friction_pair):
