@@ -3,12 +3,14 @@
 
 Runs (resumable, into --out):
   cu-cu-3d   Cu 19 um on Cu, 300-900 m/s: restitution against the Wu-Li-Thornton law with the
-             experimenters' fitted strength, and its velocity exponent (law: -1/2)
+             experimenters' fitted strength, and its velocity exponent (law: -1/2); each e with
+             its change over the last 5 ns, so a rebound the end time cut short shows
   al-al-3d   Al 14 um on Al, 300-700 m/s: the same
   Cu 16.5 um on Cu at 605 m/s: flattening ratio against the measured 2.47 (Lemiale et al.)
 and prints one table per check with the relative deviation. Nothing is fitted here.
 
-    python bench/validation.py [--only cu,al,flat] [-j 2] [--ppd 12] [--out results/validation]
+    python bench/validation.py [--only cu,al,flat] [-j 2] [--ppd 12] [--end-time 90e-9]
+                               [--out results/validation]
 """
 from __future__ import annotations
 
@@ -18,13 +20,18 @@ from pathlib import Path
 
 import coldspray
 from coldspray.analysis import validation as val
+from coldspray.analysis.restitution import SETTLE_WINDOW, restitution_drift
+from coldspray.api import with_table
 from coldspray.workflow.store import case_key
 
 LAW_TOLERANCE = 0.30  # the issue's target: restitution within 30 % of the law
 
 
-def _study(name, ppd, velocities=None, diameter=None):
+def _study(name, ppd, velocities=None, diameter=None, end_time=None):
     study = coldspray.load_study(name)
+    if end_time:  # in the study text (validated as in a file), and a folder of its own name
+        study = with_table(study, "study", end_time=float(end_time),
+                           name=f"{study.name}-{float(end_time) * 1e9:g}ns")
     if diameter is not None:
         import re
 
@@ -42,32 +49,58 @@ def _study(name, ppd, velocities=None, diameter=None):
     return study
 
 
-def restitution_check(name, metal, out, jobs, ppd):
-    study = _study(name, ppd)
+SETTLED = 0.05  # e counts as measured once it moved by at most 5 % of itself over the end window
+
+
+def restitution_table(law, velocities, es, drifts) -> list[str]:
+    """Rows of the restitution check: per speed [m/s] the simulated e [1], the law's e and band,
+    the deviation, and de, e's change over the last analysis.restitution.SETTLE_WINDOW before the
+    end time ('rising'/'falling' when it exceeds SETTLED x e: the rebound was still under way),
+    then the velocity exponent of e over all rebounds and over the settled ones."""
+    window = f"{SETTLE_WINDOW * 1e9:g} ns"
+    rows = [f"{'v [m/s]':>8} {'e sim':>10} {'e law':>10} {'law band':>17} {'sim/law-1':>9} "
+            f"{'de last ' + window:>14}"]
+    rebound, settled = [], []
+    for v, e, de in zip(velocities, es, drifts):
+        lo, hi = law.band(v)
+        dev = e / law(v) - 1.0
+        moving = not abs(de) <= SETTLED * abs(e)
+        state = ("rising" if de > 0 else "falling") if moving else "settled"
+        rows.append(f"{v:8.0f} {e:10.4f} {law(v):10.4f} {lo:8.4f}-{hi:<8.4f} {dev:+9.1%} {de:+14.4f}"
+                    f"  {state}, {'ok' if abs(dev) <= LAW_TOLERANCE else 'OUTSIDE 30 %'}")
+        if e > 0:
+            rebound.append((v, e))
+            if not moving:
+                settled.append((v, e))
+    for label, pts in (("all rebounds", rebound), ("settled rebounds", settled)):
+        if len(pts) >= 2:
+            k = val.fitted_exponent([p[0] for p in pts], [p[1] for p in pts])
+            rows.append(f"velocity exponent of e, {label} ({len(pts)}): {k:+.3f} (law -0.500)")
+        else:
+            rows.append(f"velocity exponent of e, {label}: fewer than two")
+    return rows
+
+
+def restitution_check(name, metal, out, jobs, ppd, end_time=None):
+    study = _study(name, ppd, end_time=end_time)
     folder = out / study.name
     coldspray.run_study(study, folder, jobs=jobs)
     res = coldspray.open_results(folder)
     law = val.restitution_law(metal, study.materials[study.particles[0].material])
-    rows, vs, es = [], [], []
+    failed, vs, es, des = [], [], [], []
     for c in res.cases:
         if c.status != "ok":
-            rows.append(f"{c.velocity:8.0f}  FAILED: {c.cause}")
+            failed.append(f"{c.velocity:8.0f}  FAILED: {c.cause}")
             continue
-        e = float(next(iter(res.outcome(c.velocity).particles)).restitution)
-        lo, hi = law.band(c.velocity)
-        dev = e / law(c.velocity) - 1.0
-        rows.append(f"{c.velocity:8.0f} {e:10.4f} {law(c.velocity):10.4f} {lo:8.4f}-{hi:<8.4f} {dev:+9.1%}"
-                    f"  {'ok' if abs(dev) <= LAW_TOLERANCE else 'OUTSIDE 30 %'}")
-        if e > 0:
-            vs.append(c.velocity)
-            es.append(e)
+        p = next(iter(res.outcome(c.velocity).particles))
+        vs.append(c.velocity)
+        es.append(float(p.restitution))
+        des.append(restitution_drift(c.time, c.velocity_of[p.label][:, -1]))
     print(f"\n{metal} on {metal} ({study.name}, {ppd or study.numerics.particles_per_diameter} per "
-          f"diameter): restitution e [1] against the law e = {law.alpha} sqrt(V_y/V E*/Y), "
-          f"Y = {law.Y / 1e6:.0f} +- {law.Y_spread / 1e6:.0f} MPa, V_y = {law.v_yield:.4f} m/s")
-    print(f"{'v [m/s]':>8} {'e sim':>10} {'e law':>10} {'law band':>17} {'sim/law-1':>9}")
-    print("\n".join(rows))
-    if len(vs) >= 2:
-        print(f"velocity exponent of e: {val.fitted_exponent(vs, es):+.3f} (law -0.500)")
+          f"diameter, end time {study.end_time * 1e9:g} ns): restitution e [1] against the law "
+          f"e = {law.alpha} sqrt(V_y/V E*/Y), Y = {law.Y / 1e6:.0f} +- {law.Y_spread / 1e6:.0f} MPa, "
+          f"V_y = {law.v_yield:.4f} m/s")
+    print("\n".join(restitution_table(law, vs, es, des) + failed))
     print(f"sources: {val.source('hassani2020')}; {val.source('wlt2005')}")
 
 
@@ -92,13 +125,15 @@ def main(argv=None) -> int:
     p.add_argument("-j", "--jobs", type=int, default=0, help="cases at once (default: one per core)")
     p.add_argument("--ppd", type=int, default=0, help="particles per diameter (default: the study's)")
     p.add_argument("--out", default="results/validation", help="output folder (resumable)")
+    p.add_argument("--end-time", type=float, default=0.0,
+                   help="end time of the restitution runs [s] (default: the study's), into <study>-<ns>ns")
     a = p.parse_args(argv)
     out = Path(a.out)
     only = {s.strip() for s in a.only.split(",")}
     if "cu" in only:
-        restitution_check("cu-cu-3d", "Cu", out, a.jobs, a.ppd)
+        restitution_check("cu-cu-3d", "Cu", out, a.jobs, a.ppd, a.end_time)
     if "al" in only:
-        restitution_check("al-al-3d", "Al", out, a.jobs, a.ppd)
+        restitution_check("al-al-3d", "Al", out, a.jobs, a.ppd, a.end_time)
     if "flat" in only:
         flattening_check(out, a.jobs, a.ppd)
     return 0

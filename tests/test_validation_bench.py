@@ -1,0 +1,67 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""bench/validation.py's restitution table and the settling check of a measured e."""
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from coldspray.analysis import validation as val
+from coldspray.analysis.restitution import SETTLE_WINDOW, restitution_drift
+from coldspray.workflow.materials import load_library
+
+
+def _bench():
+    path = Path(__file__).resolve().parents[1] / "bench" / "validation.py"
+    spec = importlib.util.spec_from_file_location("validation_bench", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _rebound(t, v0, t_turn, t_off, v_off):
+    """Vertical velocity [m/s]: v0 < 0 until t_turn, a linear push-off to v_off at t_off [s],
+    then free flight at v_off."""
+    return np.interp(t, [0.0, t_turn, t_off], [v0, 0.0, v_off])
+
+
+def test_drift_is_zero_after_the_particle_left_and_the_push_rate_before():
+    t = np.linspace(0.0, 60e-9, 601)
+    left = _rebound(t, -300.0, 40e-9, 48e-9, 15.0)
+    assert restitution_drift(t, left) == pytest.approx(0.0, abs=1e-12)
+    # still pushed off at the end: e rises by (15 / 300) x window / (push time) over the window
+    late = _rebound(t, -300.0, 52e-9, 62e-9, 15.0)
+    assert restitution_drift(t, late) == pytest.approx(0.05 * SETTLE_WINDOW / 10e-9, rel=1e-9)
+    # held back after the peak: negative
+    held = np.where(t > 50e-9, 15.0 - 1e8 * (t - 50e-9), _rebound(t, -300.0, 40e-9, 50e-9, 15.0))
+    assert restitution_drift(t, held) == pytest.approx(-1e8 * SETTLE_WINDOW / 300.0, rel=1e-9)
+    assert np.isnan(restitution_drift(t[:20], left[:20]))  # shorter than the window
+
+
+def test_restitution_table_of_the_law_itself_has_no_deviation_and_its_exponent():
+    bench = _bench()
+    law = val.restitution_law("Cu", load_library()["Cu-OFHC"])
+    vs = [300.0, 450.0, 600.0, 900.0]
+    rows = bench.restitution_table(law, vs, [law(v) for v in vs], [0.0] * 4)
+    assert len(rows) == 1 + 4 + 2
+    for row in rows[1:5]:
+        assert "+0.0%" in row and "settled, ok" in row
+    assert "all rebounds (4): -0.500" in rows[5] and "settled rebounds (4): -0.500" in rows[6]
+
+
+def test_restitution_table_flags_a_rebound_still_under_way_and_leaves_it_out_of_the_settled_fit():
+    bench = _bench()
+    law = val.restitution_law("Cu", load_library()["Cu-OFHC"])
+    vs = [300.0, 450.0, 600.0, 900.0]
+    es = [law(300.0), law(450.0), 0.5 * law(600.0), 0.5 * law(900.0)]
+    # the two fast ones still rising by more than 5 % of e over the window
+    des = [0.0, -0.04 * es[1], 0.2 * es[2], 0.06 * es[3]]
+    rows = bench.restitution_table(law, vs, es, des)
+    assert "settled, ok" in rows[1] and "settled, ok" in rows[2]
+    assert "rising, OUTSIDE 30 %" in rows[3] and "rising, OUTSIDE 30 %" in rows[4]
+    assert "-50.0%" in rows[3]
+    assert "settled rebounds (2): -0.500" in rows[6]
+    k_all = val.fitted_exponent(vs, es)
+    assert f"all rebounds (4): {k_all:+.3f}" in rows[5] and k_all < -0.6
+    falling = bench.restitution_table(law, vs[:2], es[:2], [0.0, -0.1 * es[1]])
+    assert "falling" in falling[2] and "settled rebounds: fewer than two" in falling[4]
