@@ -10,7 +10,7 @@ Runs (resumable, into --out):
 and prints one table per check with the relative deviation. Nothing is fitted here.
 
     python bench/validation.py [--only cu,al,flat] [-j 2] [--ppd 12] [--end-time 90e-9]
-                               [--out results/validation]
+                               [--velocities 450,600] [--out results/validation]
 """
 from __future__ import annotations
 
@@ -81,8 +81,8 @@ def restitution_table(law, velocities, es, drifts) -> list[str]:
     return rows
 
 
-def restitution_check(name, metal, out, jobs, ppd, end_time=None):
-    study = _study(name, ppd, end_time=end_time)
+def restitution_check(name, metal, out, jobs, ppd, end_time=None, velocities=None):
+    study = _study(name, ppd, velocities=velocities, end_time=end_time)
     folder = out / study.name
     coldspray.run_study(study, folder, jobs=jobs)
     res = coldspray.open_results(folder)
@@ -125,15 +125,21 @@ def main(argv=None) -> int:
     p.add_argument("-j", "--jobs", type=int, default=0, help="cases at once (default: one per core)")
     p.add_argument("--ppd", type=int, default=0, help="particles per diameter (default: the study's)")
     p.add_argument("--out", default="results/validation", help="output folder (resumable)")
+    p.add_argument("--velocities", default="",
+                   help="impact speeds of the restitution runs [m/s], comma-separated (default: the study's)")
     p.add_argument("--end-time", type=float, default=0.0,
                    help="end time of the restitution runs [s] (default: the study's), into <study>-<ns>ns")
     a = p.parse_args(argv)
     out = Path(a.out)
     only = {s.strip() for s in a.only.split(",")}
+    try:
+        speeds = [float(v) for v in a.velocities.split(",")] if a.velocities.strip() else None
+    except ValueError:
+        p.error(f"--velocities {a.velocities!r}: give impact speeds in m/s, comma-separated (e.g. 450,600)")
     if "cu" in only:
-        restitution_check("cu-cu-3d", "Cu", out, a.jobs, a.ppd, a.end_time)
+        restitution_check("cu-cu-3d", "Cu", out, a.jobs, a.ppd, a.end_time, speeds)
     if "al" in only:
-        restitution_check("al-al-3d", "Al", out, a.jobs, a.ppd, a.end_time)
+        restitution_check("al-al-3d", "Al", out, a.jobs, a.ppd, a.end_time, speeds)
     if "flat" in only:
         flattening_check(out, a.jobs, a.ppd)
     return 0

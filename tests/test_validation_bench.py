@@ -65,3 +65,17 @@ def test_restitution_table_flags_a_rebound_still_under_way_and_leaves_it_out_of_
     assert f"all rebounds (4): {k_all:+.3f}" in rows[5] and k_all < -0.6
     falling = bench.restitution_table(law, vs[:2], es[:2], [0.0, -0.1 * es[1]])
     assert "falling" in falling[2] and "settled rebounds: fewer than two" in falling[4]
+
+
+def test_bad_velocities_are_refused_naming_the_option_before_anything_runs(capsys):
+    bench = _bench()
+    with pytest.raises(SystemExit):
+        bench.main(["--only", "cu", "--velocities", "450,6o0", "--out", "/nonexistent/never"])
+    assert "--velocities '450,6o0'" in capsys.readouterr().err
+
+
+def test_end_time_and_speeds_make_a_study_of_their_own_name():
+    bench = _bench()
+    s = bench._study("cu-cu-3d", 0, velocities=[600.0, 750.0], end_time=90e-9)
+    assert (s.name, s.end_time, s.velocities) == ("cu-cu-3d-90ns", 90e-9, (600.0, 750.0))
+    assert 'end_time = 9e-08' in s.text  # in the text the folder stores, not only the object
