@@ -11,7 +11,9 @@ Measured on the first and last dump frames of a case (positions in metres):
   the top layer) below its original level, at the end; per case (anywhere), and per particle
   (within the particle's final lateral extent, whether it touches the substrate or rests on
   another particle);
-- flattening ratio [1]: final lateral extent of the particle over its initial extent;
+- flattening ratio [1]: final lateral extent of the particle's attached body (its largest
+  cluster of SPH particles linked within ATTACH_LINK spacings: beyond the kernel's reach of the
+  rest, a detached jet fragment no longer belongs to the splat) over its initial extent;
 - peak plastic strain [1]: largest equivalent plastic strain in the particle at the end
   (plastic strain only grows, so the end value is the peak);
 - peak temperature [K]: hottest SPH particle of the particle over the dump frames; needs an
@@ -29,6 +31,11 @@ from coldspray.workflow.store import CaseData
 from .dumps import read_frame
 
 REBOUND_FRACTION = 0.02
+# SPH particles farther apart than this (in lattice spacings) are not linked in the attached body:
+# the kernel support of the decks is 2 spacings (workflow.deck), so a fragment beyond it exerts
+# no body force on the splat. A slid rim tip 18.9 um out of a 16.5 um Cu splat at 605 m/s, 5
+# spacings from the rest, set the largest extent to 2.3 diameters (docs/validation.md).
+ATTACH_LINK = 2.0
 
 
 @dataclass(frozen=True)
@@ -90,7 +97,8 @@ def case_outcome(case: CaseData, folder: Path, dimension: int) -> CaseOutcome | 
         e = float(-v[-1] / v[0]) if v[0] else float("nan")
         lateral = [a for a in range(dimension) if a != vert]
         w0 = max(np.ptp(x0[mine][:, a]) for a in lateral) + spacing
-        w1 = max(np.ptp(x1[mine][:, a]) for a in lateral) + spacing
+        body = x1[mine][attached_body(x1[mine], ATTACH_LINK * spacing)] if spacing > 0 else x1[mine]
+        w1 = max(np.ptp(body[:, a]) for a in lateral) + spacing
         epl = f1["c_epl"][order1][mine]
         temp = _peak_over_frames(folder, case, "temperature", mine, f0, f1)
         under = top.copy()
@@ -133,6 +141,32 @@ def _peak_over_frames(folder: Path, case: CaseData, column: str, mine, f0, f1) -
         if np.any(sel):
             peak = max(peak, float(np.max(f[column][sel])))
     return float(peak) if np.isfinite(peak) else float("nan")
+
+
+def attached_body(x: np.ndarray, link: float) -> np.ndarray:
+    """Mask of the largest cluster of the points x (n, dim) [m], two points linked when closer
+    than `link` [m] (breadth-first, distances in blocks: no scipy)."""
+    n = len(x)
+    label = np.full(n, -1)
+    sizes = []
+    for seed in range(n):
+        if label[seed] >= 0:
+            continue
+        k = len(sizes)
+        label[seed] = k
+        frontier, size = np.array([seed]), 1
+        while frontier.size:
+            new = []
+            for b in range(0, frontier.size, 256):
+                d2 = ((x[frontier[b:b + 256], None, :] - x[None, :, :]) ** 2).sum(axis=2)
+                near = np.unique(np.nonzero(d2 < link * link)[1])
+                near = near[label[near] < 0]
+                label[near] = k
+                new.append(near)
+            frontier = np.concatenate(new) if new else np.array([], dtype=int)
+            size += frontier.size
+        sizes.append(size)
+    return label == int(np.argmax(sizes)) if sizes else np.zeros(0, dtype=bool)
 
 
 def lattice_spacing(x: np.ndarray) -> float:
