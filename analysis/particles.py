@@ -97,7 +97,9 @@ def case_outcome(case: CaseData, folder: Path, dimension: int) -> CaseOutcome | 
         e = float(-v[-1] / v[0]) if v[0] else float("nan")
         lateral = [a for a in range(dimension) if a != vert]
         w0 = max(np.ptp(x0[mine][:, a]) for a in lateral) + spacing
-        body = x1[mine][attached_body(x1[mine], ATTACH_LINK * spacing)] if spacing > 0 else x1[mine]
+        body = x1[mine]
+        if spacing > 0:
+            body = body[attached_body(body, ATTACH_LINK * spacing)]
         w1 = max(np.ptp(body[:, a]) for a in lateral) + spacing
         epl = f1["c_epl"][order1][mine]
         temp = _peak_over_frames(folder, case, "temperature", mine, f0, f1)
@@ -146,27 +148,22 @@ def _peak_over_frames(folder: Path, case: CaseData, column: str, mine, f0, f1) -
 def attached_body(x: np.ndarray, link: float) -> np.ndarray:
     """Mask of the largest cluster of the points x (n, dim) [m], two points linked when closer
     than `link` [m] (breadth-first, distances in blocks: no scipy)."""
-    n = len(x)
-    label = np.full(n, -1)
-    sizes = []
-    for seed in range(n):
+    label = np.full(len(x), -1)
+    for seed in range(len(x)):
         if label[seed] >= 0:
             continue
-        k = len(sizes)
-        label[seed] = k
-        frontier, size = np.array([seed]), 1
+        label[seed] = seed
+        frontier = np.array([seed])
         while frontier.size:
-            new = []
+            found = []
             for b in range(0, frontier.size, 256):
                 d2 = ((x[frontier[b:b + 256], None, :] - x[None, :, :]) ** 2).sum(axis=2)
                 near = np.unique(np.nonzero(d2 < link * link)[1])
                 near = near[label[near] < 0]
-                label[near] = k
-                new.append(near)
-            frontier = np.concatenate(new) if new else np.array([], dtype=int)
-            size += frontier.size
-        sizes.append(size)
-    return label == int(np.argmax(sizes)) if sizes else np.zeros(0, dtype=bool)
+                label[near] = seed
+                found.append(near)
+            frontier = np.concatenate(found)
+    return label == np.bincount(label).argmax() if len(x) else np.zeros(0, dtype=bool)
 
 
 def lattice_spacing(x: np.ndarray) -> float:

@@ -11,6 +11,15 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 
+
+def load_bench(name: str):
+    """The module of bench/<name>.py (bench scripts are not a package): its functions under test."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(f"bench_{name}", ROOT / "bench" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
 # An elastic copy of Ti (yield stress 20 GPa, never reached at 50 m/s) as a study-local
 # material, so a low-velocity impact is purely elastic and must conserve ETOTAL.
 ELASTIC_MATERIAL = """

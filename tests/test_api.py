@@ -154,8 +154,7 @@ def test_with_bonding_sets_the_threshold_in_the_deck_and_refuses_a_bad_value():
 def test_with_table_validates_substrate_and_contact_values_as_a_file_would():
     # bench/numerical_dissipation.py --set goes through with_table: a bad sensitivity value is
     # refused with the field named before anything runs, not passed on to LAMMPS
-    import importlib.util
-    from pathlib import Path
+    from conftest import load_bench
 
     from coldspray import api
     base = coldspray.load_study("seed-2d", velocities=[700.0])
@@ -163,10 +162,7 @@ def test_with_table_validates_substrate_and_contact_values_as_a_file_would():
     assert new.contact.friction == 0.2 and new.velocities == base.velocities
     with pytest.raises(StudyError, match=r"contact\.friction"):
         api.with_table(base, "contact", friction=-0.5)
-    path = Path(__file__).resolve().parents[1] / "bench" / "numerical_dissipation.py"
-    spec = importlib.util.spec_from_file_location("numerical_dissipation", path)
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    bench = load_bench("numerical_dissipation")
     assert bench.study_with("seed-2d", [900.0], 20e-9, ["timestep_safety=0.05"]).numerics.timestep_safety == 0.05
     with pytest.raises(SystemExit, match=r"--set timestep_safety=5: .*numerics\.timestep_safety.*allowed"):
         bench.study_with("seed-2d", [900.0], 20e-9, ["timestep_safety=5"])

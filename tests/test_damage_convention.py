@@ -70,14 +70,10 @@ def test_damage_cutoff_reaches_the_deck_and_is_range_checked():
 def test_ti_damage_bench_variants_are_the_settings_they_name():
     """bench/ti_damage_options.py (docs/validation.md, Ti on Ti): every variant is a valid study
     with its setting applied; the printed-sign rows really run Table 1's +0.48 for Ti."""
-    import importlib.util
-    from pathlib import Path
+    from conftest import load_bench
 
     from coldspray import api
-    path = Path(__file__).resolve().parents[1] / "bench" / "ti_damage_options.py"
-    spec = importlib.util.spec_from_file_location("ti_damage_options", path)
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    bench = load_bench("ti_damage_options")
     base = api.load_study(bench.STUDY, velocities=[900.0])
     assert base.materials["Ti"].jc_d3 == -0.48 and base.numerics.damage_cutoff == pytest.approx(-1 / 3)
     for name, values in bench.VARIANTS.items():

@@ -4,7 +4,7 @@ every energy channel in study.h5, temperature in the dumps."""
 import numpy as np
 import pytest
 
-from conftest import disc_study_text, elastic_study_text
+from conftest import disc_study_text, elastic_study_text, load_bench
 from coldspray.workflow.config import parse_study
 from coldspray.workflow.lammps_env import plugin_dir
 from coldspray.workflow.sweep import run_study
@@ -74,9 +74,7 @@ def test_allie_is_one_sum_of_the_stored_channels_everywhere(friction_pair):
     the run with friction: it is the engine's own ALLIE channel, and ALLAE / ALLIE is the same in
     summary.json, `coldspray convergence`'s numbers and bench/numerical_dissipation.py. Friction
     (ALLFD) is a measurable share here, so counting it in ALLIE would show."""
-    import importlib.util
     import json
-    from pathlib import Path
 
     from coldspray.analysis.convergence import case_numbers
     from coldspray.cli import main
@@ -94,10 +92,7 @@ def test_allie_is_one_sum_of_the_stored_channels_everywhere(friction_pair):
     assert entry["ALLIE"] == pytest.approx(allie[-1], rel=1e-12)
     assert entry["ALLAE_over_ALLIE"] == pytest.approx(ratio, rel=1e-12)
     assert case_numbers(case)["ALLAE_over_ALLIE"] == pytest.approx(ratio, rel=1e-12)
-    path = Path(__file__).resolve().parents[1] / "bench" / "numerical_dissipation.py"
-    spec = importlib.util.spec_from_file_location("numerical_dissipation", path)
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    bench = load_bench("numerical_dissipation")
     (row,) = bench.rows_of(out)
     assert row["ae_ie"] == pytest.approx(ratio, rel=1e-12)
     # its restitution column is the particle's e of summary.json (from the same stored velocity)

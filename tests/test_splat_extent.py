@@ -1,19 +1,13 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """bench/splat_extent.py: splat radius percentiles and the two flattening ratios, on point sets
 whose radii are known."""
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
+from conftest import load_bench
 
 
 def _bench():
-    path = Path(__file__).resolve().parents[1] / "bench" / "splat_extent.py"
-    spec = importlib.util.spec_from_file_location("splat_extent_bench", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_bench("splat_extent")
 
 
 def _disc(n, radius, z, centre=(3e-6, -2e-6)):

@@ -1,10 +1,8 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """bench/validation.py's restitution table and the settling check of a measured e."""
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
+from conftest import load_bench
 
 from coldspray.analysis import validation as val
 from coldspray.analysis.restitution import SETTLE_WINDOW, restitution_drift
@@ -12,11 +10,7 @@ from coldspray.workflow.materials import load_library
 
 
 def _bench():
-    path = Path(__file__).resolve().parents[1] / "bench" / "validation.py"
-    spec = importlib.util.spec_from_file_location("validation_bench", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_bench("validation")
 
 
 def _rebound(t, v0, t_turn, t_off, v_off):
