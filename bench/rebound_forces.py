@@ -1,0 +1,108 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""What pushes and pulls a single particle during its rebound (docs/validation.md, "What holds the
+rebound back").
+
+For one case of a finished single-particle run (layout "single", penalty contact law), per dump
+frame: the particle's vertical centre-of-mass velocity and e = v / v0, its total contact force
+M dV/dt (centred difference of the stored velocity over +-0.5 ns; between bodies only
+coldspray/contact acts), the normal penalty part rebuilt from the frame's positions
+(analysis.contact_forces) split into pairs pushing up and pairs pushing down and by height on the
+particle, and friction = total - normal against its Coulomb bound mu sum |F_n|. Then the energy
+channels' change from the turn-around (V = 0) to the rebound's peak, as % of E0: where the
+elastic energy released in unloading went. Reads the store and the dumps; runs nothing. SI units
+(forces printed in mN, times in ns).
+
+    python bench/rebound_forces.py RESULTS_DIR -v 600 [--from 40e-9]
+
+A useful run has dense frames, e.g. a copy of cu-cu-3d with `numerics.frames = 90` and
+`end_time = 90e-9`: `coldspray run COPY.toml --out DIR -v 600 -j 1`.
+"""
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+import coldspray
+from coldspray.analysis.contact_forces import normal_force
+from coldspray.analysis.dumps import read_frame
+from coldspray.workflow.store import case_key
+
+HALF_WINDOW = 0.5e-9  # s, half the window of the centred velocity difference
+CHANNELS = ("ALLSE", "ALLKE", "ALLPD", "ALLAE", "ALLVD", "ALLFD", "ALLCE", "ALLWK")
+
+
+def rebound_times(time, vz):
+    """(turn-around time [s]: the first upward crossing of V = 0, peak time [s]: the largest
+    upward V after it) of a vertical centre-of-mass velocity history [m/s]; None if never up."""
+    t, v = np.asarray(time, float), np.asarray(vz, float)
+    up = np.nonzero((v[:-1] <= 0.0) & (v[1:] > 0.0))[0]
+    if not len(up):
+        return None
+    k = up[0]
+    t_turn = t[k] - v[k] * (t[k + 1] - t[k]) / (v[k + 1] - v[k])
+    return t_turn, float(t[k + 1 + int(np.argmax(v[k + 1:]))])
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("results", help="folder of a finished run (study.h5 and the case folders)")
+    p.add_argument("-v", "--velocity", type=float, required=True, help="impact speed of the case [m/s]")
+    p.add_argument("--from", dest="t_from", type=float, default=0.0, help="first frame time [s]")
+    a = p.parse_args(argv)
+    res = coldspray.open_results(a.results)
+    study, case = res.study, res.case(a.velocity)
+    if study is None or study.layout != "single" or study.contact.tangential not in ("spring", "rate"):
+        raise SystemExit("rebound_forces: needs a run of a study with layout = 'single'")
+    folder = res.folder / case_key(a.velocity)
+    group = study.particles[0].material.replace("-", "_")
+    t, vz = case.time, case.velocity_of["1"][:, -1]
+    e0 = case.energy[group]["ALLKE"][0]
+    mass = 2.0 * e0 / a.velocity ** 2  # kg
+    modulus = min(study.materials[p.material].youngs_modulus for p in study.particles)
+    modulus = min(modulus, study.materials[study.substrate.material].youngs_modulus)
+    mu = study.contact.friction
+    print(f"{study.name} at {a.velocity:g} m/s: particle mass {mass:.4e} kg, E0 {e0:.4e} J, mu {mu:g}; "
+          "forces on the particle along the impact axis [mN], positive away from the substrate")
+    print(f"{'t [ns]':>7} {'e':>8} {'pairs':>5} {'total':>8} {'normal':>8} {'friction':>8} {'mu|Fn|':>7} "
+          f"{'n up':>8} {'n down':>8} {'#down':>5} {'bottom':>8} {'wall':>8} {'rim':>8}")
+    for _, _, tf, name in case.frames:
+        if tf < a.t_from:
+            continue
+        fr = read_frame(folder / name)
+        nf = normal_force(fr["x"], fr["mol"], 1, study.spacing, modulus, study.contact.stiffness)
+        e = float(np.interp(tf, t, vz)) / a.velocity
+        total = float("nan")
+        if t[0] <= tf - HALF_WINDOW and tf + HALF_WINDOW <= t[-1]:
+            va, vb = np.interp([tf - HALF_WINDOW, tf + HALF_WINDOW], t, vz)
+            total = mass * (vb - va) / (2 * HALF_WINDOW)
+        mn = 1e3
+        print(f"{tf * 1e9:7.2f} {e:8.4f} {nf.pairs:5d} {total * mn:8.3f} {nf.total[-1] * mn:8.3f} "
+              f"{(total - nf.total[-1]) * mn:8.3f} {mu * nf.magnitude * mn:7.3f} {nf.pushing_up * mn:8.3f} "
+              f"{nf.pushing_down * mn:8.3f} {nf.pairs_down:5d} {nf.bottom * mn:8.3f} {nf.wall * mn:8.3f} "
+              f"{nf.rim * mn:8.3f}")
+    times = rebound_times(t, vz)
+    if times is None:
+        print("the particle never moves back up: no rebound")
+        return 0
+    t_turn, t_peak = times
+    v_end = vz[-1]
+    print(f"turn-around at {t_turn * 1e9:.2f} ns; peak e {np.interp(t_peak, t, vz) / a.velocity:.4f} at "
+          f"{t_peak * 1e9:.2f} ns; e {v_end / a.velocity:.4f} at the end ({t[-1] * 1e9:.2f} ns)")
+    print("energy channels from the turn-around to the peak [% of E0] (KEcom: the particle's "
+          "centre-of-mass kinetic energy, part of its ALLKE):")
+    groups = [g for g in case.energy if g != "total"]
+    head = ["KEcom"] + [f"{g[:4]}:{c[3:]}" for g in groups for c in CHANNELS]
+    print("  ".join(f"{h:>9}" for h in ["", *head]))
+    rows = {}
+    for label, when in (("turn", t_turn), ("peak", t_peak)):
+        rows[label] = np.array([0.5 * mass * np.interp(when, t, vz) ** 2] + [
+            np.interp(when, t, case.energy[g][c]) for g in groups for c in CHANNELS])
+    rows["change"] = rows["peak"] - rows["turn"]
+    for label, vals in rows.items():
+        print(f"{label:>9}  " + "  ".join(f"{100 * x / e0:9.3f}" for x in vals))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
