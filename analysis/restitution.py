@@ -29,3 +29,20 @@ def restitution_drift(time, vertical_velocity, window: float = SETTLE_WINDOW) ->
         return float("nan")
     v_before = float(np.interp(t[-1] - window, t, v))
     return float(-(v[-1] - v_before) / v[0])
+
+
+def rebound_peak(time, vertical_velocity) -> tuple[float, float, float]:
+    """(t_turn [s], e_peak [1], t_peak [s]) of a particle's vertical centre-of-mass velocity [m/s]
+    against time [s]: the first time it turns from moving in (v(0) < 0 side) to moving out, and
+    the largest e(t) = -v(t) / v(0) after it, with its time; all NaN if it never turns. Where the
+    particle is held back after its push-off (docs/validation.md, "What holds the rebound back")
+    e_peak is the speed it had when the push ended, the end-time e what was left of it."""
+    t = np.asarray(time, dtype=float)
+    e = -np.asarray(vertical_velocity, dtype=float) / float(vertical_velocity[0])
+    out = np.nonzero((e[:-1] <= 0.0) & (e[1:] > 0.0))[0]
+    if vertical_velocity[0] == 0.0 or not len(out):
+        return (float("nan"),) * 3
+    k = out[0]
+    t_turn = float(t[k] - e[k] * (t[k + 1] - t[k]) / (e[k + 1] - e[k]))
+    j = k + 1 + int(np.argmax(e[k + 1:]))
+    return t_turn, float(e[j]), float(t[j])

@@ -26,22 +26,11 @@ import numpy as np
 import coldspray
 from coldspray.analysis.contact_forces import normal_force
 from coldspray.analysis.dumps import read_frame
+from coldspray.analysis.restitution import rebound_peak
 from coldspray.workflow.store import case_key
 
 HALF_WINDOW = 0.5e-9  # s, half the window of the centred velocity difference
 CHANNELS = ("ALLSE", "ALLKE", "ALLPD", "ALLAE", "ALLVD", "ALLFD", "ALLCE", "ALLWK")
-
-
-def rebound_times(time, vz):
-    """(turn-around time [s]: the first upward crossing of V = 0, peak time [s]: the largest
-    upward V after it) of a vertical centre-of-mass velocity history [m/s]; None if never up."""
-    t, v = np.asarray(time, float), np.asarray(vz, float)
-    up = np.nonzero((v[:-1] <= 0.0) & (v[1:] > 0.0))[0]
-    if not len(up):
-        return None
-    k = up[0]
-    t_turn = t[k] - v[k] * (t[k + 1] - t[k]) / (v[k + 1] - v[k])
-    return t_turn, float(t[k + 1 + int(np.argmax(v[k + 1:]))])
 
 
 def main(argv=None) -> int:
@@ -81,14 +70,12 @@ def main(argv=None) -> int:
               f"{(total - nf.total[-1]) * mn:8.3f} {mu * nf.magnitude * mn:7.3f} {nf.pushing_up * mn:8.3f} "
               f"{nf.pushing_down * mn:8.3f} {nf.pairs_down:5d} {nf.bottom * mn:8.3f} {nf.wall * mn:8.3f} "
               f"{nf.rim * mn:8.3f}")
-    times = rebound_times(t, vz)
-    if times is None:
+    t_turn, e_peak, t_peak = rebound_peak(t, vz)
+    if not np.isfinite(t_turn):
         print("the particle never moves back up: no rebound")
         return 0
-    t_turn, t_peak = times
-    v_end = vz[-1]
-    print(f"turn-around at {t_turn * 1e9:.2f} ns; peak e {np.interp(t_peak, t, vz) / a.velocity:.4f} at "
-          f"{t_peak * 1e9:.2f} ns; e {v_end / a.velocity:.4f} at the end ({t[-1] * 1e9:.2f} ns)")
+    print(f"turn-around at {t_turn * 1e9:.2f} ns; peak e {e_peak:.4f} at {t_peak * 1e9:.2f} ns; "
+          f"e {vz[-1] / a.velocity:.4f} at the end ({t[-1] * 1e9:.2f} ns)")
     print("energy channels from the turn-around to the peak [% of E0] (KEcom: the particle's "
           "centre-of-mass kinetic energy, part of its ALLKE):")
     groups = [g for g in case.energy if g != "total"]

@@ -4,7 +4,9 @@
 Runs (resumable, into --out):
   cu-cu-3d   Cu 19 um on Cu, 300-900 m/s: restitution against the Wu-Li-Thornton law with the
              experimenters' fitted strength, and its velocity exponent (law: -1/2); each e with
-             its change over the last 5 ns, so a rebound the end time cut short shows
+             its change over the last 5 ns, so a rebound the end time cut short shows, and e
+             at the rebound's peak (the particle's largest outward speed, before what holds it
+             back takes it down: docs/validation.md)
   al-al-3d   Al 14 um on Al, 300-700 m/s: the same
   Cu 16.5 um on Cu at 605 m/s: flattening ratio against the measured 2.47 (Lemiale et al.)
 and prints one table per check with the relative deviation. Nothing is fitted here.
@@ -20,7 +22,7 @@ from pathlib import Path
 
 import coldspray
 from coldspray.analysis import validation as val
-from coldspray.analysis.restitution import SETTLE_WINDOW, restitution_drift
+from coldspray.analysis.restitution import SETTLE_WINDOW, rebound_peak, restitution_drift
 from coldspray.api import with_table
 from coldspray.workflow.store import case_key
 
@@ -81,13 +83,35 @@ def restitution_table(law, velocities, es, drifts) -> list[str]:
     return rows
 
 
+def peak_table(law, velocities, peaks) -> list[str]:
+    """Rows of e at the rebound's peak (analysis.restitution.rebound_peak: the largest outward
+    centre-of-mass speed after the turn-around over the impact speed, with its time), against the
+    law, then its velocity exponent. Where the particle is held back after its push-off (friction
+    and the lattice-scale interlock of docs/validation.md) this is what it carried when the push
+    ended; the end-time e of restitution_table is what was left."""
+    rows = [f"{'v [m/s]':>8} {'e peak':>10} {'at [ns]':>8} {'e law':>10} {'sim/law-1':>9}"]
+    pts = []
+    for v, (_, e, tp) in zip(velocities, peaks):
+        dev = e / law(v) - 1.0
+        rows.append(f"{v:8.0f} {e:10.4f} {tp * 1e9:8.1f} {law(v):10.4f} {dev:+9.1%}"
+                    f"  {'ok' if abs(dev) <= LAW_TOLERANCE else 'OUTSIDE 30 %'}")
+        if e > 0:
+            pts.append((v, e))
+    if len(pts) >= 2:
+        k = val.fitted_exponent([p[0] for p in pts], [p[1] for p in pts])
+        rows.append(f"velocity exponent of the peak e ({len(pts)}): {k:+.3f} (law -0.500)")
+    else:
+        rows.append("velocity exponent of the peak e: fewer than two")
+    return rows
+
+
 def restitution_check(name, metal, out, jobs, ppd, end_time=None, velocities=None):
     study = _study(name, ppd, velocities=velocities, end_time=end_time)
     folder = out / study.name
     coldspray.run_study(study, folder, jobs=jobs)
     res = coldspray.open_results(folder)
     law = val.restitution_law(metal, study.materials[study.particles[0].material])
-    failed, vs, es, des = [], [], [], []
+    failed, vs, es, des, peaks = [], [], [], [], []
     for c in res.cases:
         if c.status != "ok":
             failed.append(f"{c.velocity:8.0f}  FAILED: {c.cause}")
@@ -96,11 +120,13 @@ def restitution_check(name, metal, out, jobs, ppd, end_time=None, velocities=Non
         vs.append(c.velocity)
         es.append(float(p.restitution))
         des.append(restitution_drift(c.time, c.velocity_of[p.label][:, -1]))
+        peaks.append(rebound_peak(c.time, c.velocity_of[p.label][:, -1]))
     print(f"\n{metal} on {metal} ({study.name}, {ppd or study.numerics.particles_per_diameter} per "
           f"diameter, end time {study.end_time * 1e9:g} ns): restitution e [1] against the law "
           f"e = {law.alpha} sqrt(V_y/V E*/Y), Y = {law.Y / 1e6:.0f} +- {law.Y_spread / 1e6:.0f} MPa, "
           f"V_y = {law.v_yield:.4f} m/s")
     print("\n".join(restitution_table(law, vs, es, des) + failed))
+    print("\n".join(["at the rebound's peak:"] + peak_table(law, vs, peaks)))
     print(f"sources: {val.source('hassani2020')}; {val.source('wlt2005')}")
 
 

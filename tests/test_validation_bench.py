@@ -73,3 +73,29 @@ def test_end_time_and_speeds_make_a_study_of_their_own_name():
     s = bench._study("cu-cu-3d", 0, velocities=[600.0, 750.0], end_time=90e-9)
     assert (s.name, s.end_time, s.velocities) == ("cu-cu-3d-90ns", 90e-9, (600.0, 750.0))
     assert 'end_time = 9e-08' in s.text  # in the text the folder stores, not only the object
+
+
+def test_rebound_peak_is_the_push_off_speed_of_a_held_particle():
+    from coldspray.analysis.restitution import rebound_peak
+    t = np.linspace(0.0, 90e-9, 901)
+    # pushed off to 13.3 m/s at 62 ns, then pulled back at 8e8 m/s^2: the end value is negative
+    held = np.where(t > 62e-9, 13.3 - 8e8 * (t - 62e-9), _rebound(t, -600.0, 56e-9, 62e-9, 13.3))
+    t_turn, e, tp = rebound_peak(t, held)
+    assert t_turn == pytest.approx(56e-9, rel=1e-9)
+    assert e == pytest.approx(13.3 / 600.0, rel=1e-9) and tp == pytest.approx(62e-9, rel=1e-9)
+    assert -held[-1] / held[0] < 0.0
+    # a particle that left keeps its peak: the end value
+    left = _rebound(t, -300.0, 40e-9, 48e-9, 15.0)
+    assert rebound_peak(t, left)[1] == pytest.approx(-left[-1] / left[0], rel=1e-12)
+    # one that never turns has none
+    assert all(np.isnan(rebound_peak(t, np.interp(t, [0.0, 90e-9], [-300.0, -1.0]))))
+
+
+def test_peak_table_of_the_law_itself_has_no_deviation_and_its_exponent():
+    bench = _bench()
+    law = val.restitution_law("Cu", load_library()["Cu-OFHC"])
+    vs = [300.0, 450.0, 600.0, 900.0]
+    rows = bench.peak_table(law, vs, [(0.0, law(v), 50e-9) for v in vs])
+    assert len(rows) == 1 + 4 + 1
+    assert all("+0.0%" in r and "ok" in r for r in rows[1:5])
+    assert "-0.500" in rows[-1].split("(law")[0]
