@@ -19,7 +19,7 @@ BOTTOM_BAND = 1.5
 WALL_BAND = 4.0
 
 
-def _pairs_within(a: np.ndarray, b: np.ndarray, cut: float, block: int = 256):
+def pairs_within(a: np.ndarray, b: np.ndarray, cut: float, block: int = 256):
     """Index pairs (i of a, j of b) closer than cut: b cut down to a's bounding box plus cut,
     then all distances in blocks of a's rows (no scipy among the dependencies)."""
     if not len(a) or not len(b):
@@ -62,7 +62,7 @@ def normal_force(x: np.ndarray, mol: np.ndarray, body: int, spacing: float, modu
     xs, xo = x[mine], x[~mine]
     l0 = spacing
     k = stiffness * modulus * (l0 if dim == 3 else 1.0)  # kfac E A_c / l0
-    ii, jj = _pairs_within(xs, xo, l0)
+    ii, jj = pairs_within(xs, xo, l0)
     zero = np.zeros(dim)
     if not len(ii):
         return NormalForce(zero, 0.0, 0.0, 0, 0, 0.0, 0.0, 0.0, 0.0)
