@@ -83,25 +83,28 @@ def restitution_table(law, velocities, es, drifts) -> list[str]:
     return rows
 
 
-def peak_table(law, velocities, peaks) -> list[str]:
+def peak_table(law, velocities, peaks, end_times) -> list[str]:
     """Rows of e at the rebound's peak (analysis.restitution.rebound_peak: the largest outward
     centre-of-mass speed after the turn-around over the impact speed, with its time), against the
-    law, then its velocity exponent. Where the particle is held back after its push-off (friction
-    and the lattice-scale interlock of docs/validation.md) this is what it carried when the push
-    ended; the end-time e of restitution_table is what was left."""
+    law, then its velocity exponent over the peaks reached before the end time [s] (a "peak" in
+    the last SETTLE_WINDOW is a rise the run cut short). Where the particle is held back after
+    its push-off (friction and the lattice-scale interlock of docs/validation.md) this is what it
+    carried when the push ended; the end-time e of restitution_table is what was left."""
     rows = [f"{'v [m/s]':>8} {'e peak':>10} {'at [ns]':>8} {'e law':>10} {'sim/law-1':>9}"]
     pts = []
-    for v, (_, e, tp) in zip(velocities, peaks):
+    for v, (_, e, tp), t_end in zip(velocities, peaks, end_times):
         dev = e / law(v) - 1.0
+        reached = tp < t_end - SETTLE_WINDOW
         rows.append(f"{v:8.0f} {e:10.4f} {tp * 1e9:8.1f} {law(v):10.4f} {dev:+9.1%}"
-                    f"  {'ok' if abs(dev) <= LAW_TOLERANCE else 'OUTSIDE 30 %'}")
-        if e > 0:
+                    f"  {'peak' if reached else 'still rising at the end'}, "
+                    f"{'ok' if abs(dev) <= LAW_TOLERANCE else 'OUTSIDE 30 %'}")
+        if e > 0 and reached:
             pts.append((v, e))
     if len(pts) >= 2:
         k = val.fitted_exponent([p[0] for p in pts], [p[1] for p in pts])
-        rows.append(f"velocity exponent of the peak e ({len(pts)}): {k:+.3f} (law -0.500)")
+        rows.append(f"velocity exponent of the peak e ({len(pts)} peaks reached): {k:+.3f} (law -0.500)")
     else:
-        rows.append("velocity exponent of the peak e: fewer than two")
+        rows.append("velocity exponent of the peak e: fewer than two peaks reached")
     return rows
 
 
@@ -111,7 +114,7 @@ def restitution_check(name, metal, out, jobs, ppd, end_time=None, velocities=Non
     coldspray.run_study(study, folder, jobs=jobs)
     res = coldspray.open_results(folder)
     law = val.restitution_law(metal, study.materials[study.particles[0].material])
-    failed, vs, es, des, peaks = [], [], [], [], []
+    failed, vs, es, des, peaks, ends = [], [], [], [], [], []
     for c in res.cases:
         if c.status != "ok":
             failed.append(f"{c.velocity:8.0f}  FAILED: {c.cause}")
@@ -121,12 +124,13 @@ def restitution_check(name, metal, out, jobs, ppd, end_time=None, velocities=Non
         es.append(float(p.restitution))
         des.append(restitution_drift(c.time, c.velocity_of[p.label][:, -1]))
         peaks.append(rebound_peak(c.time, c.velocity_of[p.label][:, -1]))
+        ends.append(float(c.time[-1]))
     print(f"\n{metal} on {metal} ({study.name}, {ppd or study.numerics.particles_per_diameter} per "
           f"diameter, end time {study.end_time * 1e9:g} ns): restitution e [1] against the law "
           f"e = {law.alpha} sqrt(V_y/V E*/Y), Y = {law.Y / 1e6:.0f} +- {law.Y_spread / 1e6:.0f} MPa, "
           f"V_y = {law.v_yield:.4f} m/s")
     print("\n".join(restitution_table(law, vs, es, des) + failed))
-    print("\n".join(["at the rebound's peak:"] + peak_table(law, vs, peaks)))
+    print("\n".join(["at the rebound's peak:"] + peak_table(law, vs, peaks, ends)))
     print(f"sources: {val.source('hassani2020')}; {val.source('wlt2005')}")
 
 
