@@ -86,15 +86,15 @@ def restitution_table(law, velocities, es, drifts) -> list[str]:
 def peak_table(law, velocities, peaks, end_times) -> list[str]:
     """Rows of e at the rebound's peak (analysis.restitution.rebound_peak: the largest outward
     centre-of-mass speed after the turn-around over the impact speed, with its time), against the
-    law, then its velocity exponent over the peaks reached before the end time [s] (a "peak" in
-    the last SETTLE_WINDOW is a rise the run cut short). Where the particle is held back after
+    law, then its velocity exponent over the peaks reached before the end time [s] (a "peak" at
+    the last stored time is a rise the run cut short). Where the particle is held back after
     its push-off (friction and the lattice-scale interlock of docs/validation.md) this is what it
     carried when the push ended; the end-time e of restitution_table is what was left."""
     rows = [f"{'v [m/s]':>8} {'e peak':>10} {'at [ns]':>8} {'e law':>10} {'sim/law-1':>9}"]
     pts = []
     for v, (_, e, tp), t_end in zip(velocities, peaks, end_times):
         dev = e / law(v) - 1.0
-        reached = tp < t_end - SETTLE_WINDOW
+        reached = tp < t_end * (1.0 - 1e-9)
         rows.append(f"{v:8.0f} {e:10.4f} {tp * 1e9:8.1f} {law(v):10.4f} {dev:+9.1%}"
                     f"  {'peak' if reached else 'still rising at the end'}, "
                     f"{'ok' if abs(dev) <= LAW_TOLERANCE else 'OUTSIDE 30 %'}")

@@ -100,5 +100,5 @@ def test_peak_table_of_the_law_itself_has_no_deviation_and_its_exponent():
     assert all("+0.0%" in r and "ok" in r and "still rising" not in r for r in rows[1:5])
     assert "-0.500" in rows[-1].split("(law")[0] and "(4 peaks" in rows[-1]
     # a peak at the end time is a rise cut short: flagged and left out of the exponent
-    rows = bench.peak_table(law, vs, [(0.0, law(v), 50e-9 if v < 900 else 60e-9) for v in vs], [60e-9] * 4)
+    rows = bench.peak_table(law, vs, [(0.0, law(v), 58e-9 if v < 900 else 60e-9) for v in vs], [60e-9] * 4)
     assert "still rising at the end" in rows[4] and "(3 peaks" in rows[-1]
