@@ -2,7 +2,7 @@
 """What pushes and pulls a single particle during its rebound (docs/validation.md, "What holds the
 rebound back").
 
-For one case of a finished single-particle run (layout "single", penalty contact law), per dump
+For one case of a finished 3D single-particle run (layout "single"; the penalty contact law), per dump
 frame: the particle's vertical centre-of-mass velocity and e = v / v0, its total contact force
 M dV/dt (centred difference of the stored velocity over +-0.5 ns; between bodies only
 coldspray/contact acts), the normal penalty part rebuilt from the frame's positions
@@ -103,8 +103,8 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
     res = coldspray.open_results(a.results)
     study, case = res.study, res.case(a.velocity)
-    if study is None or study.layout != "single" or study.contact.tangential not in ("spring", "rate"):
-        raise SystemExit("rebound_forces: needs a run of a study with layout = 'single'")
+    if study is None or study.layout != "single" or study.dimension != 3:
+        raise SystemExit(f"rebound_forces: {a.results} is not a run of a 3D study with layout = 'single'")
     folder = res.folder / case_key(a.velocity)
     group = study.particles[0].material.replace("-", "_")
     t, vz = case.time, case.velocity_of["1"][:, -1]
