@@ -142,3 +142,23 @@ def test_friction_law_option_reaches_the_deck_and_rate_keeps_the_old_digest():
     assert "ktratio 0.5" in pair_lines(soft)
     refuse(SEED.replace("[contact]\n", '[contact]\ntangential = "stick"\n'),
            "contact.tangential", "'stick'", "'spring', 'rate'")
+
+
+def test_shear_limit_option_reaches_the_deck_and_none_keeps_the_digest():
+    """contact.shear_limit: "flow" puts `shearlimit flow` on the contact pair style and changes the
+    set-up; "none" (Coulomb only, what the engine computed before the option) keeps the digest of a
+    study without the key and writes nothing; a bad value is refused naming the allowed ones."""
+    from coldspray.workflow.deck import build_deck
+
+    def with_contact(extra):
+        return parse_study(SEED.replace("[contact]\n", "[contact]\n" + extra))
+
+    def pair_lines(study):
+        return "\n".join(line for sec in build_deck(study, 700.0).sections for line in sec.commands)
+
+    base, none, flow = parse_study(SEED), with_contact('shear_limit = "none"\n'), with_contact('shear_limit = "flow"\n')
+    assert base.digest() == none.digest() != flow.digest()
+    assert "shearlimit" not in pair_lines(none)
+    assert "ktratio 0.8 shearlimit flow" in pair_lines(flow)
+    refuse(SEED.replace("[contact]\n", '[contact]\nshear_limit = "tresca"\n'),
+           "contact.shear_limit", "'tresca'", "'none', 'flow'")

@@ -77,9 +77,12 @@ def test_two_threads_give_the_end_state_of_one(tmp_path):
 
 @pytest.mark.lammps
 @pytest.mark.plugin
-def test_threads_are_bit_identical_in_every_particle(tmp_path):
+@pytest.mark.parametrize("shear", ["none", "flow"])
+def test_threads_are_bit_identical_in_every_particle(tmp_path, shear):
     """The plugin's disc deck on the bare lmp binary: positions, velocities, forces and the energy
-    channels of every particle written with 17 digits are the same bytes on 1 and 3 threads."""
+    channels of every particle written with 17 digits are the same bytes on 1 and 3 threads, with
+    Coulomb friction and with its shear limit (`shearlimit flow`, the ghosts' flow stress by
+    forward communication)."""
     sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "plugin"))
     import testing_support as ts
     so, _ = ts.build_plugin()
@@ -93,7 +96,8 @@ def test_threads_are_bit_identical_in_every_particle(tmp_path):
                    LD_LIBRARY_PATH=os.path.join(sys.prefix, "lib") + ":" + os.environ.get("LD_LIBRARY_PATH", ""))
         env.pop("LAMMPS_PLUGIN_PATH", None)
         res = subprocess.run([ts.lmp_binary(), "-in", drv.name, "-log", f"log{n}", "-nocite", "-screen", "none",
-                              "-var", "plugin", so, "-var", "v0", "700", "-var", "nsteps", "1500"],
+                              "-var", "plugin", so, "-var", "v0", "700", "-var", "nsteps", "1500",
+                              "-var", "shear", shear],
                              cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
         assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
         assert f"coldspray: {n} OpenMP thread(s) per MPI rank" in (tmp_path / f"log{n}").read_text()

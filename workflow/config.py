@@ -51,6 +51,7 @@ class Contact:
     stiffness: float = 1.0  # contact stiffness as a multiple of the softer body's E
     tangential: str = "spring"  # friction law: "spring" (stick spring + Coulomb slip) or "rate" (old)
     tangential_stiffness: float = 0.8  # spring law: tangential / normal contact stiffness of a pair
+    shear_limit: str = "none"  # "flow": friction force <= tau_max A_c, tau_max = sigma_flow / sqrt(3)
 
 
 @dataclass(frozen=True)
@@ -137,6 +138,8 @@ class Study:
             # the same digest (the spring's stiffness ratio plays no part in it)
             payload["contact"].pop("tangential")
             payload["contact"].pop("tangential_stiffness")
+        if payload["contact"].get("shear_limit") == "none":
+            payload["contact"].pop("shear_limit")  # Coulomb only: the friction of the cases before it
         if not self.bonding.enabled:
             payload.pop("bonding")  # a study without bonding keeps the set-up it had before
         payload["materials"] = {n: m.si_values() for n, m in sorted(self.materials.items())}
@@ -235,6 +238,11 @@ CONTACT_FIELDS = {
     "tangential_stiffness": Field("float", default=0.8, low=0.0, high=10.0, low_open=True,
                                   help="spring law: tangential spring stiffness / normal contact "
                                   "stiffness of the pair; coldspray engine"),
+    "shear_limit": Field("str", default="none", choices=("none", "flow"),
+                         help="\"flow\": a pair's friction force is at most tau_max A_c, tau_max = the "
+                         "softer particle's current Johnson-Cook flow stress / sqrt(3) (von Mises shear "
+                         "yield; Abaqus' TAUMAX), A_c the penalty contact's area; \"none\": Coulomb "
+                         "mu F_n only; coldspray engine"),
 }
 
 NUMERICS_FIELDS = {

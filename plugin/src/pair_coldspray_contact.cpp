@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 // pair_style coldspray/contact [mu <default 0.3>] [kfac <default 1.0>] [law penalty|hertz]
-//                              [tangential spring|rate] [ktratio <default 0.8>]
+//                              [tangential spring|rate] [ktratio <default 0.8>] [shearlimit none|flow]
 // pair_coeff I J E <modulus> [mu <v>] [kfac <v>] [bond_strain <eps_b> bond_strength <sigma_c> bond_energy <G_c>]
 //
 // Acts only between particles of different molecule IDs. Normal force: linear penalty
@@ -14,7 +14,12 @@
 // pair slips (Cundall & Strack 1979): no time step in the stick law. `tangential rate`: the older
 // |F_t| = mu F_n capped at the force that would stop the relative sliding of the pair within two
 // steps. Elastic contact energy (normal, and the stick springs') goes to ALLCE, the friction work
-// less what the springs hold to ALLFD.
+// less what the springs hold to ALLFD. `shearlimit flow`: the friction force of a pair is also at
+// most tau_max A_c, tau_max = sigma_flow / sqrt(3) of the softer of the two particles (their
+// current Johnson-Cook flow stress, von Mises shear yield), A_c the area of the penalty law: at
+// GPa contact pressures mu p exceeds what the metal can carry in shear, and the interface slides
+// by shearing the softer metal (the TAUMAX cap of Abaqus' Coulomb friction). The capped part
+// slips and is booked in ALLFD like Coulomb slip.
 // law hertz (3D only): F_n = 4/3 E sqrt(r_geom) delta^1.5 with r_geom = rc_i rc_j / (rc_i + rc_j)
 // and E the effective contact modulus E* (Johnson, Contact Mechanics 1985, Eq. 4.23); stock
 // smd/hertz with parameter K corresponds to E = 0.8 K. Energy 8/15 E sqrt(r_geom) delta^2.5.
@@ -68,11 +73,11 @@ using namespace coldspray;
 PairColdsprayContact::PairColdsprayContact(LAMMPS *lmp) :
     Pair(lmp), Ec(nullptr), mu(nullptr), kfac(nullptr), mu_default(0.3), kfac_default(1.0),
     maxrad(0.0), dtcfl(std::numeric_limits<double>::max()), hertz(0), spring(1), ktratio(0.8),
-    fix_history(nullptr), fixint(nullptr),
+    shearlimit(0), tlsph(nullptr), fix_history(nullptr), fixint(nullptr),
     bstrain(nullptr), bstrength(nullptr), benergy(nullptr), bondany(0), nmax_bond(0),
-    bond_ep(nullptr), bond_free(nullptr), nformed(0), nbroken(0), noverflow(0), overflow_warned(0)
+    bond_ep(nullptr), bond_free(nullptr), tau_flow(nullptr), nformed(0), nbroken(0), noverflow(0), overflow_warned(0)
 {
-  comm_forward = 2;
+  comm_forward = 3;
   single_enable = 0;
   restartinfo = 0;
   no_virial_fdotr_compute = 1;
@@ -102,6 +107,7 @@ PairColdsprayContact::~PairColdsprayContact()
   }
   memory->destroy(bond_ep);
   memory->destroy(bond_free);
+  memory->destroy(tau_flow);
   const std::string hid = fix_history ? std::string(HISTORY_ID) : std::string(HISTORY_ID) + "_DUMMY";
   if (modify->get_fix_by_id(hid)) modify->delete_fix(hid);
 }
@@ -151,9 +157,13 @@ void PairColdsprayContact::settings(int narg, char **arg)
       ktratio = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
       if (!(ktratio > 0.0))
         error->all(FLERR, "pair_style coldspray/contact: ktratio must be > 0, got {}", ktratio);
+    } else if (strcmp(arg[iarg], "shearlimit") == 0) {
+      if (strcmp(arg[iarg + 1], "none") == 0) shearlimit = 0;
+      else if (strcmp(arg[iarg + 1], "flow") == 0) shearlimit = 1;
+      else error->all(FLERR, "pair_style coldspray/contact: shearlimit must be none or flow, got {}", arg[iarg + 1]);
     } else
-      error->all(FLERR, "pair_style coldspray/contact: unknown keyword {}; use mu, kfac, law, tangential or ktratio",
-                 arg[iarg]);
+      error->all(FLERR, "pair_style coldspray/contact: unknown keyword {}; use mu, kfac, law, tangential, "
+                 "ktratio or shearlimit", arg[iarg]);
   }
 }
 
@@ -208,6 +218,10 @@ void PairColdsprayContact::init_style()
     error->all(FLERR, "pair_style coldspray/contact requires `comm_modify vel yes`");
   auto fixes = modify->get_fix_by_style("^coldspray/integrate");
   fixint = fixes.empty() ? nullptr : dynamic_cast<FixColdsprayIntegrate *>(fixes[0]);
+  tlsph = dynamic_cast<PairColdsprayTLSPH *>(force->pair_match("coldspray/tlsph", 1, 0));
+  if (shearlimit && (!tlsph || !fixint))
+    error->all(FLERR, "pair_style coldspray/contact shearlimit flow needs pair coldspray/tlsph and fix "
+               "coldspray/integrate (the particles' flow stress); use shearlimit none");
   if (hertz && domain->dimension != 3)
     error->all(FLERR, "pair_style coldspray/contact law hertz is 3D only; use the default penalty law in 2D");
   bondany = 0;    // set again by init_one
@@ -342,8 +356,8 @@ PairColdsprayContact::Normal PairColdsprayContact::normal_force(int ti, int tj, 
 }
 
 PairColdsprayContact::Friction PairColdsprayContact::friction(int ti, int tj, const double *vi, const double *vj,
-                                                              const double *n, double meff, double fn, double kn,
-                                                              double dt, double *hist, bool advance,
+                                                              const double *n, double meff, double fn, double ftcap,
+                                                              double kn, double dt, double *hist, bool advance,
                                                               double &dtmin) const
 {
   Friction fr{{0.0, 0.0, 0.0}, 0.0, 0.0, 0.0, false};
@@ -355,7 +369,7 @@ PairColdsprayContact::Friction PairColdsprayContact::friction(int ti, int tj, co
     // rate law: opposite the sliding velocity, capped at half of it removed per step
     const double vtm = sqrt(vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2]);
     if (vtm > 0.0 && mu[ti][tj] > 0.0 && dt > 0.0 && fn > 0.0) {
-      const double ft = std::min(mu[ti][tj] * fn, 0.5 * meff * vtm / dt);
+      const double ft = std::min(std::min(mu[ti][tj] * fn, ftcap), 0.5 * meff * vtm / dt);
       for (int a = 0; a < 3; a++) fr.f[a] = -(ft * vt[a] / vtm);
       fr.pw = ft * vtm;
       fr.acts = ft > 0.0;
@@ -385,9 +399,9 @@ PairColdsprayContact::Friction PairColdsprayContact::friction(int ti, int tj, co
     }
     for (int a = 0; a < 3; a++) xi[a] += vt[a] * dt;
   }
-  // Coulomb limit: a trial force beyond mu F_n slips, the spring keeps mu F_n / k_t of stretch
+  // slip limit: a trial force beyond min(mu F_n, tau_max A_c) slips, the spring keeps that / k_t
   const double x2 = xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2];
-  const double xmax = mu[ti][tj] * fn / kt;
+  const double xmax = std::min(mu[ti][tj] * fn, ftcap) / kt;
   if (x2 > xmax * xmax) {
     const double sc = xmax / sqrt(x2);
     for (int a = 0; a < 3; a++) xi[a] *= sc;
@@ -402,6 +416,12 @@ PairColdsprayContact::Friction PairColdsprayContact::friction(int ti, int tj, co
   fr.pw = -(fr.f[0] * vt[0] + fr.f[1] * vt[1] + fr.f[2] * vt[2]);
   fr.acts = true;
   return fr;
+}
+
+double PairColdsprayContact::shear_cap(int i, int j, double area) const
+{
+  if (!shearlimit) return HUGE_VAL;
+  return std::min(tau_flow[i], tau_flow[j]) * area;
 }
 
 double PairColdsprayContact::release(double *hist)
@@ -422,20 +442,26 @@ double PairColdsprayContact::follow_touch(int &flag, double *hist, bool over)
   return es;
 }
 
-// Plastic strain and free bond slots of every particle at the start of the contact pass, local
-// and ghost, so that both ranks of a pair across a rank boundary take the same bonding decision.
-void PairColdsprayContact::bond_snapshot(double **state)
+// Plastic strain and free bond slots (bonding) and shear flow stress (shear limit) of every
+// particle at the start of the contact pass, local and ghost, so that both ranks of a pair across
+// a rank boundary take the same decision and the same cap.
+void PairColdsprayContact::contact_snapshot(double **state)
 {
   if (atom->nmax > nmax_bond) {
     nmax_bond = atom->nmax;
     memory->destroy(bond_ep);
     memory->destroy(bond_free);
+    memory->destroy(tau_flow);
     memory->create(bond_ep, nmax_bond, "coldspray/contact:bond_ep");
     memory->create(bond_free, nmax_bond, "coldspray/contact:bond_free");
+    memory->create(tau_flow, nmax_bond, "coldspray/contact:tau_flow");
   }
+  const int *type = atom->type;
   for (int i = 0; i < atom->nlocal; i++) {
-    bond_ep[i] = state[i][ST_EP];
-    bond_free[i] = NBOND_SLOTS - state[i][ST_NBOND];
+    bond_ep[i] = bondany ? state[i][ST_EP] : 0.0;
+    bond_free[i] = bondany ? NBOND_SLOTS - state[i][ST_NBOND] : 0.0;
+    // von Mises: yield in pure shear at sigma_flow / sqrt(3)
+    tau_flow[i] = shearlimit ? tlsph->flow_stress(type[i], state[i]) / sqrt(3.0) : HUGE_VAL;
   }
   comm->forward_comm(this);
 }
@@ -446,6 +472,7 @@ int PairColdsprayContact::pack_forward_comm(int n, int *list, double *buf, int, 
   for (int ii = 0; ii < n; ii++) {
     buf[m++] = bond_ep[list[ii]];
     buf[m++] = bond_free[list[ii]];
+    buf[m++] = tau_flow[list[ii]];
   }
   return m;
 }
@@ -456,12 +483,13 @@ void PairColdsprayContact::unpack_forward_comm(int n, int first, double *buf)
   for (int i = first; i < first + n; i++) {
     bond_ep[i] = buf[m++];
     bond_free[i] = buf[m++];
+    tau_flow[i] = buf[m++];
   }
 }
 
 double PairColdsprayContact::memory_usage()
 {
-  return 2.0 * nmax_bond * sizeof(double);
+  return 3.0 * nmax_bond * sizeof(double);
 }
 
 void PairColdsprayContact::compute(int eflag, int vflag)
@@ -493,7 +521,7 @@ void PairColdsprayContact::compute(int eflag, int vflag)
       state[i][ST_BE] = 0.0;
       state[i][ST_NCONT] = 0.0;
     }
-  if (bondany) bond_snapshot(state);
+  if (bondany || shearlimit) contact_snapshot(state);
   dtcfl = std::numeric_limits<double>::max();
 
   const int inum = list->inum;
@@ -629,7 +657,8 @@ void PairColdsprayContact::compute(int eflag, int vflag)
       }
 
       // (a bonded pair out of overlap has fn = 0: no Coulomb limit, its spring was released above)
-      const Friction fr = friction(ti, tj, vest[i], vest[j], n, meff, fn, nc.k, dt, hist, advance, dtcfl);
+      const Friction fr = friction(ti, tj, vest[i], vest[j], n, meff, fn, shear_cap(i, j, area), nc.k, dt, hist,
+                                   advance, dtcfl);
       double fi[3];
       for (int a = 0; a < 3; a++) fi[a] = (fcoh - fn) * n[a] + fr.f[a];
       for (int a = 0; a < 3; a++) f[i][a] += fi[a];
@@ -751,7 +780,8 @@ void PairColdsprayContact::compute_threaded(double **state, bool advance)
       const double meff = rmass[i] * rmass[j] / (rmass[i] + rmass[j]);
       const double area = (dim == 2) ? l0 : l0 * l0;
       const Normal nc = normal_force(ti, tj, rc[i], rc[j], delta, area, meff, dtlow);
-      const Friction fr = friction(ti, tj, vest[i], vest[j], n, meff, nc.fn, nc.k, dt, hist, advance, dtlow);
+      const Friction fr = friction(ti, tj, vest[i], vest[j], n, meff, nc.fn, shear_cap(i, j, area), nc.k, dt,
+                                   hist, advance, dtlow);
       // (0.0 - fn): the one-thread expression with no cohesive force, so the same bits
       for (int a = 0; a < 3; a++) b[a] = (0.0 - nc.fn) * n[a] + fr.f[a];
       // friction work: booked exactly by fix coldspray/integrate in its kicks (as in compute())

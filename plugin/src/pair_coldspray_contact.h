@@ -35,6 +35,11 @@ class PairColdsprayContact : public Pair {
   // history in fix NEIGH_HISTORY), 0 rate (the slip-rate cap m_eff |v_t| / (2 dt))
   int spring;
   double ktratio;    // tangential spring stiffness / normal contact stiffness of the pair
+  // 1 (`shearlimit flow`): the friction force of a pair is at most tau_max A_c, tau_max the softer
+  // particle's current JC flow stress / sqrt(3) (von Mises shear yield), A_c the penalty law's
+  // area; 0 (`shearlimit none`, default): Coulomb only
+  int shearlimit;
+  class PairColdsprayTLSPH *tlsph;
   // per-pair history of the spring law, HIST values per neighbour entry: the tangential elastic
   // displacement of i relative to j [m] (3) and the spring energy booked for it [J]
   static constexpr int HIST = 4;
@@ -59,13 +64,17 @@ class PairColdsprayContact : public Pair {
     double des;     // spring law: its change in this call [J], taken off ALLFD (the stored part)
     bool acts;      // a force or a stored energy to book
   };
-  // Coulomb friction. rate law (hist null): |F_t| = mu F_n, at most what stops the pair's sliding
-  // in two steps. spring law: hist holds the pair's elastic tangential displacement xi, turned into
-  // the current tangent plane and advanced by v_t dt (advance), F_t = -k_t xi with
-  // k_t = ktratio x kn, and xi scaled back to mu F_n / k_t when the pair slips; lowers dtmin [s] to
-  // the Verlet limit of the tangential spring
+  // Coulomb friction with a shear cap: the slip limit is fslip = min(mu F_n, ftcap) [N] (ftcap:
+  // tau_max A_c of the pair, +inf without the shear limit). rate law (hist null): |F_t| = fslip,
+  // at most what stops the pair's sliding in two steps. spring law: hist holds the pair's elastic
+  // tangential displacement xi, turned into the current tangent plane and advanced by v_t dt
+  // (advance), F_t = -k_t xi with k_t = ktratio x kn, and xi scaled back to fslip / k_t when the
+  // pair slips; lowers dtmin [s] to the Verlet limit of the tangential spring
   Friction friction(int ti, int tj, const double *vi, const double *vj, const double *n, double meff,
-                    double fn, double kn, double dt, double *hist, bool advance, double &dtmin) const;
+                    double fn, double ftcap, double kn, double dt, double *hist, bool advance,
+                    double &dtmin) const;
+  // the shear cap tau_max A_c [N] of the pair i j (ghosts too) of contact area A_c [m^2]
+  double shear_cap(int i, int j, double area) const;
   // a spring-law pair that no longer touches: its history is cleared, the stored energy released
   static double release(double *hist);
   // the pair's touch flag follows its overlap; returns the energy release() gave back when the
@@ -91,9 +100,12 @@ class PairColdsprayContact : public Pair {
   int bondany;                                 // 1 if some type pair bonds
   int nmax_bond;
   double *bond_ep, *bond_free;                 // per atom incl. ghosts: plastic strain, free slots (this step)
+  double *tau_flow;                            // per atom incl. ghosts: shear flow stress sigma_flow / sqrt(3) [Pa]
   bigint nformed, nbroken, noverflow;          // counters on this rank
   int overflow_warned;
-  void bond_snapshot(double **state);
+  // per atom incl. ghosts at the start of the pass: plastic strain and free slots (bonding), shear
+  // flow stress (shear limit)
+  void contact_snapshot(double **state);
 };
 
 }    // namespace LAMMPS_NS

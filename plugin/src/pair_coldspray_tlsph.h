@@ -5,6 +5,8 @@
 #ifndef COLDSPRAY_PAIR_TLSPH_H
 #define COLDSPRAY_PAIR_TLSPH_H
 
+#include "coldspray_state.h"
+#include "material_models.h"
 #include "pair.h"
 
 #include <cmath>
@@ -75,6 +77,18 @@ class PairColdsprayTLSPH : public Pair {
   // specific heat of a type [J/(kg K)] for the friction heat booked by coldspray/contact; 0 when the
   // particle has no temperature (no cp) or friction heating is off
   bool viscous_heating() const { return visc_heat != 0; }
+  // current Johnson-Cook flow stress of a particle of type itype with state row st [Pa]: at its
+  // plastic strain, last plastic strain rate and temperature; 0 once failed (its deviatoric
+  // stress is zero), +inf for a type without JC strength (elastic: no flow limit)
+  double flow_stress(int itype, const double *st) const
+  {
+    if (itype >= (int) mat.size() || !mat[itype].set || !mat[itype].jc) return HUGE_VAL;
+    const Material &M = mat[itype];
+    if (st[coldspray::ST_DAMAGE] >= 1.0) return 0.0;
+    const coldspray::JCStrength jp{M.A, M.B, M.n, M.C, M.epdot0, M.m, M.Ttrans, M.Tmelt};
+    const double T = st[coldspray::ST_TEMP] < 0.0 ? M.T0 : st[coldspray::ST_TEMP];
+    return coldspray::jc_flow_stress(jp, st[coldspray::ST_EP], st[coldspray::ST_EPDOT], T);
+  }
   double friction_heat_capacity(int itype) const
   {
     return (friction_heat && itype < (int) mat.size() && mat[itype].set) ? mat[itype].cp : 0.0;

@@ -59,6 +59,9 @@ class StockEngine(Engine):
             out.append(("contact.friction",
                         f"value {contact.friction:g} needs engine = 'coldspray': stock smd/hertz contact "
                         "has no friction; set friction = 0.0 or choose the coldspray engine"))
+        if contact.shear_limit != "none":
+            out.append(("contact.shear_limit", f"value '{contact.shear_limit}' needs engine = 'coldspray': "
+                        "stock smd/hertz contact has no friction; allowed on the stock engine: 'none'"))
         if bonding.enabled:
             out.append(("bonding.enabled", "needs engine = 'coldspray': stock smd/hertz has no bonding"))
         if numerics.heat_conduction:
