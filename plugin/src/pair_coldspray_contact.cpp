@@ -454,14 +454,16 @@ void PairColdsprayContact::contact_snapshot(double **state)
     memory->destroy(tau_flow);
     memory->create(bond_ep, nmax_bond, "coldspray/contact:bond_ep");
     memory->create(bond_free, nmax_bond, "coldspray/contact:bond_free");
-    memory->create(tau_flow, nmax_bond, "coldspray/contact:tau_flow");
+    tau_flow = nullptr;
   }
+  // the shear limit's column only when it is on (a bonding run without it has the memory it had)
+  if (shearlimit && !tau_flow) memory->create(tau_flow, nmax_bond, "coldspray/contact:tau_flow");
   const int *type = atom->type;
   for (int i = 0; i < atom->nlocal; i++) {
     bond_ep[i] = bondany ? state[i][ST_EP] : 0.0;
     bond_free[i] = bondany ? NBOND_SLOTS - state[i][ST_NBOND] : 0.0;
     // von Mises: yield in pure shear at sigma_flow / sqrt(3)
-    tau_flow[i] = shearlimit ? tlsph->flow_stress(type[i], state[i]) / sqrt(3.0) : HUGE_VAL;
+    if (shearlimit) tau_flow[i] = tlsph->flow_stress(type[i], state[i]) / sqrt(3.0);
   }
   comm->forward_comm(this);
 }
@@ -472,7 +474,7 @@ int PairColdsprayContact::pack_forward_comm(int n, int *list, double *buf, int, 
   for (int ii = 0; ii < n; ii++) {
     buf[m++] = bond_ep[list[ii]];
     buf[m++] = bond_free[list[ii]];
-    buf[m++] = tau_flow[list[ii]];
+    if (shearlimit) buf[m++] = tau_flow[list[ii]];
   }
   return m;
 }
@@ -483,13 +485,13 @@ void PairColdsprayContact::unpack_forward_comm(int n, int first, double *buf)
   for (int i = first; i < first + n; i++) {
     bond_ep[i] = buf[m++];
     bond_free[i] = buf[m++];
-    tau_flow[i] = buf[m++];
+    if (shearlimit) tau_flow[i] = buf[m++];
   }
 }
 
 double PairColdsprayContact::memory_usage()
 {
-  return 3.0 * nmax_bond * sizeof(double);
+  return (tau_flow ? 3.0 : 2.0) * nmax_bond * sizeof(double);
 }
 
 void PairColdsprayContact::compute(int eflag, int vflag)
