@@ -238,13 +238,13 @@ def pair_forces(lmp, tau):
     return float(mufn.sum()), float(np.minimum(mufn, tau * l0[on]).sum())
 
 
-def sliding_deceleration(shear, pn, asub=ASUB):
+def sliding_deceleration(shear, pn, asub=ASUB, tang="spring"):
     """The settled block sliding at 50 m/s under the nominal pressure pn [Pa] for 1.5e-7 s, fitted
     while it slides faster than 5 m/s: its deceleration [m/s^2], the friction power ALLFD' over
     the sliding speed [N/m], the mean friction limits of pair_forces [N/m], the block's mass
     [kg/m], the largest drift of ETOTAL + the loads' potential over the initial kinetic energy,
     and the velocity history [m/s]."""
-    lmp = settled_block(shear=shear, pn=pn, asub=asub)
+    lmp = settled_block(tang, shear=shear, pn=pn, asub=asub)
     lmp.command("velocity block set 50.0 NULL NULL sum no units box")
     lmp.command("run 0 post no")
     ke0 = 0.5 * ts.var(lmp, "M") * 50.0 ** 2
@@ -271,7 +271,8 @@ def test_shear_limit_caps_friction_at_tau_max_area_above_it_and_is_inert_below()
     so the block slows at less than a fifth of the mu N / M of Coulomb alone. Under
     the 50 MPa of the Coulomb checks with a substrate 10 x stronger (tau_max A_c above every pair's
     mu F_n) the limit changes no bit: Coulomb, as before. ETOTAL + the loads' potential stays within 0.5 % of the
-    initial kinetic energy: the capped friction work is booked as slip in ALLFD. (At 2 GPa the
+    initial kinetic energy: the capped friction work is booked as slip in ALLFD. The rate law is
+    capped the same way. (At 2 GPa the
     block's bottom row ploughs: the normal forces push it on by 6 % of the friction force.)"""
     a, power, (mufn, capped), mass, drift, vx = sliding_deceleration("flow", 5.0e8)
     assert vx[-1] > 5.0  # still sliding at the end
@@ -279,6 +280,9 @@ def test_shear_limit_caps_friction_at_tau_max_area_above_it_and_is_inert_below()
     assert abs(power / capped - 1.0) < 0.03
     assert capped < 0.25 * mufn  # the cap, not Coulomb, holds the pairs: a fifth of mu N / M
     assert drift < 5e-3
+    a_r, power_r, (_, capped_r), _, drift_r, _ = sliding_deceleration("flow", 5.0e8, tang="rate")
+    assert abs(a_r * mass / capped_r - 1.0) < 0.03 and abs(power_r / capped_r - 1.0) < 0.03
+    assert drift_r < 5e-3
 
     _, _, (mufn_b, capped_b), _, _, v_flow = sliding_deceleration("flow", 5.0e7, asub=10 * ASUB)
     *_, v_none = sliding_deceleration("none", 5.0e7, asub=10 * ASUB)
