@@ -123,16 +123,18 @@ def rows_of(folder: Path) -> list[dict]:
 
 
 def table(rows: list[dict], label: str = "") -> str:
-    head = (f"{'study':<22} {'v [m/s]':>7} {'ALLVD/E0':>9} {'ALLAE/E0':>9} {'AE/ALLIE':>9} "
+    # the study column is as wide as its longest name (at least 22), so names are never cut
+    w = max([22, len(label)] + [len(r["study"]) for r in rows])
+    head = (f"{'study':<{w}} {'v [m/s]':>7} {'ALLVD/E0':>9} {'ALLAE/E0':>9} {'AE/ALLIE':>9} "
             f"{'ALLPD/E0':>9} {'ALLFD/E0':>9} {'balance':>8} {'R end':>7} {'R mean10':>8} "
             f"{'R min10':>7} {'R max10':>7} {'Tmax [K]':>8} {'e [1]':>7} {'de5':>7}")
     out = [head, "-" * len(head)]
     for r in rows:
-        name = (label or r["study"])[:22]
+        name = label or r["study"]
         if r["status"] != "ok":
-            out.append(f"{name:<22} {r['v']:7.0f} FAILED: {r['cause']}")
+            out.append(f"{name:<{w}} {r['v']:7.0f} FAILED: {r['cause']}")
             continue
-        out.append(f"{name:<22} {r['v']:7.0f} {r['vd']:9.2%} {r['ae']:9.2%} {r['ae_ie']:9.2%} "
+        out.append(f"{name:<{w}} {r['v']:7.0f} {r['vd']:9.2%} {r['ae']:9.2%} {r['ae_ie']:9.2%} "
                    f"{r['pd']:9.2%} {r['fd']:9.2%} {r['balance']:8.3%} {r['r_end']:7.4f} "
                    f"{r['r_mean']:8.4f} {r['r_min']:7.4f} {r['r_max']:7.4f} {r['tmax']:8.0f} "
                    f"{r['e']:7.4f} {r['de']:+7.4f}")

@@ -186,3 +186,19 @@ def test_dry_run_scales_its_estimate_by_the_cases_finished_in_the_folder(tmp_pat
     assert plan.plans[80.0].wall_time == pytest.approx(cost.case_plan(study, 80.0).wall_time * factor)
     assert f"times {factor:.2f}, the median of real over planned wall time of the 1 case(s) already " \
            "finished in this folder" in plan.text
+
+
+def test_dissipation_table_keeps_long_study_names_whole():
+    # bench/numerical_dissipation.py's table used to cut the study column at 22 characters, so
+    # copies such as "cu-cu-12um-bond-threshold-1.32" lost the part that told them apart
+    from conftest import load_bench
+    bench = load_bench("numerical_dissipation")
+    row = dict(study="cu-cu-12um-bond-threshold-1.32", v=637.5, status="ok", vd=0.0296, ae=0.1769,
+               ae_ie=0.2, pd=0.6704, fd=0.0898, balance=1.2e-4, r_end=0.01, r_mean=0.01, r_min=0.01,
+               r_max=0.01, tmax=900.0, e=0.01, de=0.0)
+    failed = dict(row, study="short", status="failed", cause="blow-up")
+    head, rule, line, bad = bench.table([row, failed]).splitlines()
+    assert line.startswith("cu-cu-12um-bond-threshold-1.32 ")
+    assert bad.startswith("short ") and "FAILED: blow-up" in bad
+    # the columns line up under the header however long the name
+    assert head.index("v [m/s]") + len("v [m/s]") == line.index("638") + 3
