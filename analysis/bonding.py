@@ -166,3 +166,35 @@ def onset_strain(x, types, ep, spacing: float, reach: float = ONSET_REACH) -> fl
             if np.any(close):
                 best = max(best, float(min(ei, np.max(eo[close]))))
     return best
+
+
+@dataclass(frozen=True)
+class BondRing:
+    """Where a particle's bonds sit at the end time, as lateral distances from its axis of flight
+    (the lateral centre of its SPH particles in the first dump frame) over its initial radius R0."""
+    label: str
+    holders: int  # SPH particles of the particle holding at least one bond
+    inner: float  # 1: smallest distance of a holder / R0 (NaN without holders)
+    outer: float  # 1: largest distance of a holder / R0 (NaN without holders)
+
+
+def bond_ring(first: dict, last: dict, particle_type: int, dimension: int) -> BondRing | None:
+    """The bonded zone of the particle of LAMMPS type `particle_type` from a case's first and last
+    dump frames (analysis.dumps.read_frame); None when the dumps carry no bond counts (runs
+    without bonding, or written before the `bonds` column). Cold-spray splats bond in a ring at
+    their rim first (the jet), the south pole last: inner near 1 is a rim-only bond."""
+    if "bonds" not in last:
+        return None
+    vert = dimension - 1
+    lateral = [a for a in range(dimension) if a != vert]
+    o0, o1 = np.argsort(first["id"]), np.argsort(last["id"])
+    mine = first["type"][o0] == particle_type
+    x0 = first["x"][o0][mine][:, lateral]
+    x1 = last["x"][o1][mine][:, lateral]
+    axis = x0.mean(axis=0)
+    r0 = float(np.max(np.linalg.norm(x0 - axis, axis=1)))  # m: to the outermost SPH centre
+    held = last["bonds"][o1][mine] > 0.0
+    if not np.any(held) or not r0 > 0.0:
+        return BondRing(str(particle_type), int(np.count_nonzero(held)), math.nan, math.nan)
+    r = np.linalg.norm(x1[held] - axis, axis=1) / r0
+    return BondRing(str(particle_type), int(np.count_nonzero(held)), float(np.min(r)), float(np.max(r)))

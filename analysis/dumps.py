@@ -14,8 +14,9 @@ import numpy as np
 
 SMD_COLUMNS = ("mol", "c_epl", "c_dmg", "c_ie")
 # written by the coldspray engine: temperature [K]; plastic strain below the JC damage cut-off and
-# the damage it withheld [1] (analysis.damage_cutoff)
-OPTIONAL_COLUMNS = ("temperature", "damage_cutoff_strain", "damage_withheld")
+# the damage it withheld [1] (analysis.damage_cutoff); with bonding on, the bonds each SPH particle
+# holds and its contact pairs [count] (analysis.bonding.bond_ring)
+OPTIONAL_COLUMNS = ("temperature", "damage_cutoff_strain", "damage_withheld", "bonds", "contact_pairs")
 
 
 def read_frame(path: str | Path) -> dict[str, np.ndarray]:

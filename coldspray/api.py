@@ -630,6 +630,25 @@ class Results:
         study = self.study
         return outcomes(self.case(velocity), study) if study is not None else []
 
+    def bond_ring(self, velocity: float) -> dict:
+        """{particle label: analysis.bonding.BondRing}: where its bonds sit at the end time, from the
+        case's first and last dumps; {} when the dumps carry no bond counts (bonding off)."""
+        from dataclasses import replace
+
+        from coldspray.analysis.bonding import bond_ring
+        from coldspray.analysis.dumps import first_and_last_frames
+        from coldspray.workflow.store import case_key
+        c = self.case(velocity)
+        frames = first_and_last_frames(c, self.folder / case_key(c.velocity), column="bonds")
+        if frames is None or self.study is None:
+            return {}
+        out = {}
+        for k, p in enumerate(self.study.particles, start=1):
+            ring = bond_ring(frames[0], frames[1], k, self.dimension)
+            if ring is not None:
+                out[p.label] = replace(ring, label=p.label)
+        return out
+
     def critical_velocity(self) -> dict:
         """{(material, target): lowest studied speed [m/s] from which every particle of the pair
         stays bonded}; NaN when none bonds. `coldspray critical` refines it by bisection."""

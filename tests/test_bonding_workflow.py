@@ -12,6 +12,7 @@ import pytest
 import coldspray
 from coldspray import api
 from coldspray.analysis import bonding as ab
+from coldspray.analysis.dumps import read_frame
 from coldspray.cli import main
 from coldspray.workflow.config import parse_study
 from coldspray.workflow.deck import build_deck
@@ -74,6 +75,10 @@ def test_deck_with_bonding_has_keywords_channels_and_counts():
     names = deck.thermo_columns()
     assert len(style.split()[2:]) == len(names)
     assert {"ALLBE_total", "ALLBD_total", "IFBONDS_p1", "IFPAIRS_p1", "IFBONDS_substrate"} <= set(names)
+    # the dumps carry the bonds and contact pairs of each SPH particle (where the bonds sit)
+    assert "colname c_en[18] bonds colname c_en[19] contact_pairs" in deck.run.dump(0)
+    plain = build_deck(parse_study(CU, source="cu.toml"), 500)
+    assert "c_en[18]" not in plain.run.dump(0)
 
 
 def test_critical_bracket_rules():
@@ -148,6 +153,13 @@ def test_a_real_impact_bonds_above_and_rebounds_below(tmp_path, capsys):
     # 2D: each bond's area is l0 = 1 um per metre of depth, G_c 1000 J/m^2
     assert fast.bond_capacity == pytest.approx(fast.bonds * 1000.0 * 1e-6)
     assert fast.capacity_ratio < 1.0
+    # where the bonds sit: the dump's per-SPH-particle counts add up to the thermo's IFBONDS, and
+    # the bonded zone lies within the splat (lateral distance at most its spread, ~2 R0 here)
+    ring, none = res.bond_ring(700.0)["1"], res.bond_ring(300.0)["1"]
+    assert 0 < ring.holders <= fast.bonds and 0.0 <= ring.inner <= ring.outer < 3.0
+    last = read_frame(tmp_path / "res" / "v0700" / res.case(700.0).frames[-1][3])
+    assert float(last["bonds"][last["type"] == 1].sum()) == pytest.approx(fast.bonds)
+    assert none.holders == 0 and none.inner != none.inner
     for v in (300.0, 700.0):
         e = res.energies(v)
         assert res.energy_balance_error(v) < 0.005  # ETOTAL with ALLBE + ALLBD closes
@@ -167,7 +179,10 @@ def test_a_real_impact_bonds_above_and_rebounds_below(tmp_path, capsys):
     assert main(["critical", str(path), "--out", str(tmp_path / "res"), "--tol", "50", "--quiet"]) == 0
     assert sorted((tmp_path / "res" / "critical").glob("v*")) == extra
     assert main(["interface", str(tmp_path / "res")]) == 0
-    assert "bonded" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "bonded" in out and "ring r/R0 [1]" in out
+    assert re.search(r"^\s+700 .* bonded .* {0}-{1}".format(f"{ring.inner:6.2f}", f"{ring.outer:<6.2f}".strip()),
+                     out, re.M), out
     # a later `coldspray analyse` rewrites summary.json but keeps what critical found
     assert main(["analyse", str(tmp_path / "res")]) == 0
     summary = json.loads((tmp_path / "res" / "summary.json").read_text())

@@ -25,6 +25,10 @@ from .materials import Material
 # per-atom columns of every dump; the engine adds its own (Engine.dump_extra)
 DUMP_COLUMNS = ("id", "type", "mol", "x", "y", "z", "vx", "vy", "vz",
                 "c_epl", "c_dmg", "c_ie")
+# with [bonding] on (coldspray engine): compute coldspray/energy's bonds held now and contact pairs
+# now, per SPH particle
+BOND_DUMP_COLUMNS = ("c_en[18]", "c_en[19]")
+BOND_DUMP_RENAME = " colname c_en[18] bonds colname c_en[19] contact_pairs"
 
 
 @dataclass(frozen=True)
@@ -290,8 +294,13 @@ def build_deck(study: Study, velocity: float) -> Deck:
                 eng.interactions(c), eng.integration(c), eng.energy(c), _thermo(c)]
     # buffer no: each line is printed as it is formatted (the same text) instead of into one string
     # of the whole frame first, about 280 bytes per particle at the peak of a case (issue 15 item 5)
-    dump_cmd = ("write_dump      all custom dump.{frame}.lammpstrj " + " ".join(DUMP_COLUMNS + eng.dump_extra)
-                + " modify sort id buffer no format float %20.15g" + eng.dump_rename)
+    extra, rename = eng.dump_extra, eng.dump_rename
+    if c.bonding:
+        # bonds held and contact pairs per SPH particle: where on the interface the bonds sit
+        # (analysis.bonding.bond_ring), which the per-body thermo sums cannot tell
+        extra, rename = extra + BOND_DUMP_COLUMNS, rename + BOND_DUMP_RENAME
+    dump_cmd = ("write_dump      all custom dump.{frame}.lammpstrj " + " ".join(DUMP_COLUMNS + extra)
+                + " modify sort id buffer no format float %20.15g" + rename)
     num = study.numerics
     plan = RunPlan(chunk_steps=num.chunk_steps, end_time=study.end_time, frames=num.frames,
                    time_fix=eng.time_fix, dump_command=dump_cmd, energy_tolerance=num.energy_tolerance,
