@@ -81,3 +81,45 @@ def test_bound_leaves_a_populated_body_alone():
     _, dt1 = run(spur=0, sf=1.0, nsteps=200)
     _, dt05 = run(spur=0, sf=0.5, nsteps=200)
     assert dt1[0] == pytest.approx(2.0 * dt05[0], rel=1e-6)
+
+
+def twin_pair_energies(nsteps=40, gap=1.0e-3, speed=0.5):
+    """hourglass-lattice-2d.lammps, 8 x 8, every pair plastic (the dissipative hourglass control),
+    with one more particle `gap` spacings from the centre particle, the two moving apart along x
+    at +-speed [m/s], everything else at rest. {ke, ae, etot} [J/m] after each step."""
+    lmp = ts.load_deck("hourglass-lattice-2d.lammps", nx=8, twin=gap)
+    lmp.command("compute en all coldspray/energy")
+    for name, k in (("ke", 1), ("ae", 5), ("etot", 10)):
+        lmp.command(f"variable {name} equal c_en[{k}]")
+    n = lmp.extract_global("nlocal")
+    x = np.array(lmp.numpy.extract_atom("x")[:n, :2])
+    centre = 4.5 * L0
+    near = np.flatnonzero(np.hypot(x[:, 0] - centre, x[:, 1] - centre) < 0.01 * L0)
+    assert len(near) == 2
+    v = lmp.numpy.extract_atom("v")
+    st = lmp.extract_fix("integ", 1, 2)
+    for i in range(n):
+        st[i][ts.HG_LATTICE_EP_COLUMN] = 0.01
+    # v only: vest stays 0, so the set-up force call (whose work no kick books) has no hourglass
+    # force, and the control acts from the first step on, booked
+    for i in near:
+        v[i, 0] = speed if x[i, 0] > centre + 0.25 * gap * L0 else -speed
+    lmp.command("run 0 post no")
+    r = ts.run_chunks(lmp, nsteps, 1, ["ke", "ae", "etot"])
+    lmp.close()
+    return {k: np.array(val) for k, val in r.items()}
+
+
+def test_near_coincident_plastic_pair_is_damped_not_driven():
+    # Two particles 1e-3 spacings apart in the reference (as two detached substrate particles that
+    # had passed through each other and were made partners at a reference update, cu-cu-3d at 16
+    # per diameter): their damper c ~ W(0) / R is ~ 1000 x a neighbour's. Unbounded, its explicit
+    # kicks reversed and grew their relative velocity each step (the substrate's ALLKE x 3e4,
+    # ALLAE < 0). Bounded (dt sum_j c_ij / m_i <= 1/2) the control only takes energy out: ALLAE
+    # rises, ALLKE does not, and ETOTAL closes.
+    e = twin_pair_energies()
+    assert np.all(np.isfinite(e["etot"]))
+    assert e["ke"].max() <= e["ke"][0] * (1.0 + 1e-9)
+    assert np.all(np.diff(e["ae"]) >= -1e-12 * e["ke"][0])
+    assert e["ae"][-1] > 0.5 * e["ke"][0]     # most of the pair's energy went into ALLAE
+    assert np.max(np.abs(e["etot"] - e["etot"][0])) < 1e-6 * e["ke"][0]

@@ -790,7 +790,9 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
 
   if (shape) {
     // partner count, and the rate sum_j c_ij / m_i [1/s] at which the viscous hourglass control
-    // would damp a particle if all its pairs were plastic (c_ij of force_pass with intact = 1)
+    // would damp a particle if all its pairs were plastic (c_ij of force_pass with intact = 1;
+    // alpha = hg for `capped`, hgv for `dissipative`)
+    const bool hg_rate_capped = hg_viscous != 2;
     std::vector<int> np(nlocal, 0);
     // sum_j V_j g_ij of each particle (before B; the kernel gradient of partner j seen from i is
     // -g of the entry in j's row), for the self term of opwave
@@ -806,13 +808,13 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
             [&](int kp) {
               np[i]++;
               const Partner &P = partners[kp];
-              hgrate[i] += viscous_hg_coefficient(i, P.j, P.w, R2_of(P)) / rmass[i];
+              hgrate[i] += viscous_hg_coefficient(i, P.j, P.w, R2_of(P), hg_rate_capped) / rmass[i];
               for (int c = 0; c < 3; c++) gs[c] += vfrac[P.j] * P.g[c];
             },
             [&](int g) {
               np[i]++;
               const Partner &P = partners[gentry[g]];
-              hgrate[i] += viscous_hg_coefficient(gowner[g], i, P.w, R2_of(P)) / rmass[i];
+              hgrate[i] += viscous_hg_coefficient(gowner[g], i, P.w, R2_of(P), hg_rate_capped) / rmass[i];
               for (int c = 0; c < 3; c++) gs[c] -= vfrac[gowner[g]] * P.g[c];
             });
       }
@@ -823,7 +825,7 @@ void PairColdsprayTLSPH::deformation_pass(double **state)
         for (int k = pstart[ii]; k < pstart[ii + 1]; k++) {
           const Partner &P = partners[k];
           const int j = P.j;
-          const double cij = viscous_hg_coefficient(i, j, P.w, R2_of(P));
+          const double cij = viscous_hg_coefficient(i, j, P.w, R2_of(P), hg_rate_capped);
           np[i]++;
           hgrate[i] += cij / rmass[i];
           for (int c = 0; c < 3; c++) gsum[3 * (size_t) i + c] += vfrac[j] * P.g[c];
@@ -1261,6 +1263,17 @@ void PairColdsprayTLSPH::force_pass(double **state, bool advance)
           // elastic-plastic shear modulus G_ep = G H / (3G + H), not by G, so its critical damping
           // scales with sqrt(rho G_ep), not with rho c: the wave speed is scaled by sqrt(G_ep / G).
           if (hg_tangent) coef *= 0.5 * (hgstiff[i] + hgstiff[j]);
+          // Explicit damper limit: the kicks of a damper c on its pair change the pair's velocity by
+          // -c dt / m per step, and a particle's pairs together by at most 2 dt sum_j c_ij / m_i
+          // (Gershgorin), so at dt hgrate <= HG_DAMP_MAX no mode is pushed past zero and the kicks
+          // only take energy out. A pair whose reference distance R is tiny has c ~ W(0) / R without
+          // bound: two detached substrate particles that had passed through each other got each
+          // other as partners 1.5 nm (1e-3 spacings) apart at a reference update, their velocity
+          // went x -7.7 and x -16 per step, and the control put 1e-2 J into the substrate in 3 steps
+          // (docs/numerics.md, "The cu-cu-3d blow-up at 16 per diameter"). Inside a body dt hgrate
+          // is about 0.04 at the default step: the factor is 1 there.
+          const double rate = dt * std::max(hgrate[i], hgrate[j]);
+          if (rate > HG_DAMP_MAX) coef *= HG_DAMP_MAX / rate;
           if (hg_flow > 0.0) {
             // Flow-stress bound: the pair's hourglass traction tau = hgv rho c (error rate) [Pa]
             // saturates at qc = hgflow x (mean von Mises stress of the pair), as the material's own
