@@ -1268,10 +1268,10 @@ void PairColdsprayTLSPH::force_pass(double **state, bool advance)
           // (Gershgorin), so at dt hgrate <= HG_DAMP_MAX no mode is pushed past zero and the kicks
           // only take energy out. A pair whose reference distance R is tiny has c ~ W(0) / R without
           // bound: two detached substrate particles that had passed through each other got each
-          // other as partners 1.5 nm (1e-3 spacings) apart at a reference update, their velocity
-          // went x -7.7 and x -16 per step, and the control put 1e-2 J into the substrate in 3 steps
-          // (docs/numerics.md, "The cu-cu-3d blow-up at 16 per diameter"). Inside a body dt hgrate
-          // is about 0.04 at the default step: the factor is 1 there.
+          // other as partners 2.2 nm (2e-3 spacings) apart at a reference update, dt c_ij / m_i 8.7
+          // (dt hgrate 0.04 inside a body); their velocity went x -7.7, then x -16 per step, and the
+          // control put 1e-2 J into the substrate in 3 steps (docs/numerics.md, "The cu-cu-3d
+          // blow-up at 16 per diameter").
           const double rate = dt * std::max(hgrate[i], hgrate[j]);
           if (rate > HG_DAMP_MAX) coef *= HG_DAMP_MAX / rate;
           if (hg_flow > 0.0) {
