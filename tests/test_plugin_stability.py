@@ -113,7 +113,7 @@ def twin_pair_energies(nsteps=40, gap=1.0e-3, speed=0.5):
 def test_near_coincident_plastic_pair_is_damped_not_driven():
     # Two particles 1e-3 spacings apart in the reference (as two detached substrate particles that
     # had passed through each other and were made partners at a reference update, cu-cu-3d at 16
-    # per diameter): their damper c ~ W(0) / R is ~ 1000 x a neighbour's. Unbounded, its explicit
+    # per diameter): their damper c ~ W(0) / R is ~ 5000 x a neighbour's. Unbounded, its explicit
     # kicks reversed and grew their relative velocity each step (the substrate's ALLKE x 3e4,
     # ALLAE < 0). Bounded (dt sum_j c_ij / m_i <= 1/2) the control only takes energy out: ALLAE
     # rises, ALLKE does not, and ETOTAL closes.
