@@ -18,7 +18,7 @@ def clusters(x: np.ndarray, radius: float) -> np.ndarray:
     n = len(x)
     if n == 0:
         return np.zeros(0, dtype=np.int64)
-    i, j = _pairs(x, radius)
+    i, j = close_pairs(x, radius)
     lab = np.arange(n)
     while True:
         old = lab.copy()
@@ -32,8 +32,10 @@ def clusters(x: np.ndarray, radius: float) -> np.ndarray:
     return lab
 
 
-def _pairs(x, r):
+def close_pairs(x, r):
     """Index pairs (i < j) of points closer than r, from a cell list of cell size r."""
+    if len(x) == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     d = x.shape[1]
     c = np.floor((x - x.min(axis=0)) / r).astype(np.int64)
     m = int(c.max()) + 3
@@ -61,6 +63,13 @@ def _pairs(x, r):
         out_i.append(ii[keep])
         out_j.append(jj[keep])
     return np.concatenate(out_i), np.concatenate(out_j)
+
+
+def pairs_between(a: np.ndarray, b: np.ndarray, r: float):
+    """Index pairs (i of a, j of b) of points closer than r (close_pairs over both sets together)."""
+    i, j = close_pairs(np.vstack([a, b]), r)
+    cross = (i < len(a)) & (j >= len(a))  # i < j, so an a-b pair has its a point first
+    return i[cross], j[cross] - len(a)
 
 
 def largest(lab: np.ndarray) -> np.ndarray:

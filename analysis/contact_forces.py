@@ -14,25 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .connectivity import pairs_between
+
 # height bands above the body's lowest particle, in spacings: where on the body a force acts
 BOTTOM_BAND = 1.5
 WALL_BAND = 4.0
-
-
-def pairs_within(a: np.ndarray, b: np.ndarray, cut: float, block: int = 256):
-    """Index pairs (i of a, j of b) closer than cut: b cut down to a's bounding box plus cut,
-    then all distances in blocks of a's rows (no scipy among the dependencies)."""
-    if not len(a) or not len(b):
-        return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
-    near = np.all((b > a.min(axis=0) - cut) & (b < a.max(axis=0) + cut), axis=1)
-    jb = np.nonzero(near)[0]
-    ii, jj = [], []
-    for lo in range(0, len(a), block):
-        d2 = ((a[lo:lo + block, None, :] - b[None, jb, :]) ** 2).sum(axis=2)
-        i, j = np.nonzero(d2 < cut * cut)
-        ii.append(i + lo)
-        jj.append(jb[j])
-    return np.concatenate(ii), np.concatenate(jj)
 
 
 @dataclass(frozen=True)
@@ -62,7 +48,7 @@ def normal_force(x: np.ndarray, mol: np.ndarray, body: int, spacing: float, modu
     xs, xo = x[mine], x[~mine]
     l0 = spacing
     k = stiffness * modulus * (l0 if dim == 3 else 1.0)  # kfac E A_c / l0
-    ii, jj = pairs_within(xs, xo, l0)
+    ii, jj = pairs_between(xs, xo, l0)
     zero = np.zeros(dim)
     if not len(ii):
         return NormalForce(zero, 0.0, 0.0, 0, 0, 0.0, 0.0, 0.0, 0.0)

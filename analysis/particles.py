@@ -28,6 +28,7 @@ import numpy as np
 
 from coldspray.workflow.store import CaseData
 
+from .connectivity import clusters, largest
 from .dumps import read_frame
 
 REBOUND_FRACTION = 0.02
@@ -147,23 +148,8 @@ def _peak_over_frames(folder: Path, case: CaseData, column: str, mine, f0, f1) -
 
 def attached_body(x: np.ndarray, link: float) -> np.ndarray:
     """Mask of the largest cluster of the points x (n, dim) [m], two points linked when closer
-    than `link` [m] (breadth-first, distances in blocks: no scipy)."""
-    label = np.full(len(x), -1)
-    for seed in range(len(x)):
-        if label[seed] >= 0:
-            continue
-        label[seed] = seed
-        frontier = np.array([seed])
-        while frontier.size:
-            found = []
-            for b in range(0, frontier.size, 256):
-                d2 = ((x[frontier[b:b + 256], None, :] - x[None, :, :]) ** 2).sum(axis=2)
-                near = np.unique(np.nonzero(d2 < link * link)[1])
-                near = near[label[near] < 0]
-                label[near] = seed
-                found.append(near)
-            frontier = np.concatenate(found)
-    return label == np.bincount(label).argmax() if len(x) else np.zeros(0, dtype=bool)
+    than `link` [m]."""
+    return largest(clusters(x, link))
 
 
 def lattice_spacing(x: np.ndarray) -> float:

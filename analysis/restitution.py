@@ -37,10 +37,12 @@ def rebound_peak(time, vertical_velocity) -> tuple[float, float, float]:
     the largest e(t) = -v(t) / v(0) after it, with its time; all NaN if it never turns. Where the
     particle is held back after its push-off (docs/validation.md, "What holds the rebound back")
     e_peak is the speed it had when the push ended, the end-time e what was left of it."""
+    if vertical_velocity[0] == 0.0:
+        return (float("nan"),) * 3
     t = np.asarray(time, dtype=float)
     e = -np.asarray(vertical_velocity, dtype=float) / float(vertical_velocity[0])
     out = np.nonzero((e[:-1] <= 0.0) & (e[1:] > 0.0))[0]
-    if vertical_velocity[0] == 0.0 or not len(out):
+    if not len(out):
         return (float("nan"),) * 3
     k = out[0]
     t_turn = float(t[k] - e[k] * (t[k + 1] - t[k]) / (e[k + 1] - e[k]))

@@ -29,7 +29,8 @@ import argparse
 import numpy as np
 
 import coldspray
-from coldspray.analysis.contact_forces import normal_force, pairs_within
+from coldspray.analysis.connectivity import pairs_between
+from coldspray.analysis.contact_forces import normal_force
 from coldspray.analysis.dumps import read_frame
 from coldspray.analysis.restitution import rebound_peak
 from coldspray.workflow.store import case_key
@@ -38,12 +39,12 @@ HALF_WINDOW = 0.5e-9  # s, half the window of the centred velocity difference
 CHANNELS = ("ALLSE", "ALLKE", "ALLPD", "ALLAE", "ALLVD", "ALLFD", "ALLCE", "ALLWK")
 
 
-def describe_hooks(frame, spacing, modulus):
+def describe_hooks(frame, spacing, modulus, stiffness):
     """Print the pairs whose normal force pushes molecule 1 down (its particle below the other's)."""
     x, mol = np.asarray(frame["x"], float), np.asarray(frame["mol"])
     mine = mol == 1
     xs, xo = x[mine], x[~mine]
-    ii, jj = pairs_within(xs, xo, spacing)
+    ii, jj = pairs_between(xs, xo, spacing)
     d = xo[jj] - xs[ii]
     r = np.linalg.norm(d, axis=1)
     down = d[:, -1] > 0.0
@@ -55,8 +56,9 @@ def describe_hooks(frame, spacing, modulus):
     radius = np.linalg.norm(xs[hooked, :-1] - xs[:, :-1].mean(axis=0), axis=1)
     height = (xs[hooked, -1] - xs[:, -1].min()) / spacing
     elev = np.degrees(np.arcsin(d[down, -1] / r[down]))
+    push = normal_force(x, mol, 1, spacing, modulus, stiffness).pushing_down  # N, negative
     print(f"pairs pushing down: {int(down.sum())} on {len(hooked)} SPH particles, "
-          f"{1e3 * (modulus * spacing * (spacing - r[down]) * d[down, -1] / r[down]).sum():.2f} mN down; "
+          f"{-1e3 * push:.2f} mN down; "
           f"pair line {elev.mean():.0f} deg above horizontal on average; overlap "
           f"{100 * (spacing - r[down]).mean() / spacing:.2f} % of the spacing on average")
     counts = {int(k): int(n) for k, n in zip(*np.unique(around, return_counts=True))}
@@ -137,7 +139,7 @@ def main(argv=None) -> int:
     if a.hooks:
         _, _, tf, name = min(case.frames, key=lambda f: abs(f[2] - a.hooks))
         print(f"frame at {tf * 1e9:.2f} ns:", end=" ")
-        describe_hooks(read_frame(folder / name), study.spacing, modulus * study.contact.stiffness)
+        describe_hooks(read_frame(folder / name), study.spacing, modulus, study.contact.stiffness)
     t_turn, e_peak, t_peak = rebound_peak(t, vz)
     if a.plot:
         plot(a.plot, np.array(rows), t, vz / a.velocity, f"{study.name}, {a.velocity:g} m/s, mu {mu:g}",
