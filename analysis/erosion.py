@@ -272,3 +272,26 @@ def erosion_velocities(by_velocity: dict) -> dict:
             if eroding and out[key] is None:
                 out[key] = float(v)
     return out
+
+
+def pair_eroding(by_velocity: dict) -> dict:
+    """{(material, target): {v [m/s]: the pair erodes}} from {v: CaseErosion or None}."""
+    out: dict = {}
+    for v in sorted(by_velocity):
+        e = by_velocity[v]
+        if e is not None:
+            for key, eroding in e.pair_eroding().items():
+                out.setdefault(key, {})[float(v)] = eroding
+    return out
+
+
+def erosion_bracket(eroding: dict) -> tuple[float, float]:
+    """(fastest speed below the lowest eroding one that does not erode, lowest eroding speed)
+    [m/s] from {v: erodes}: the interval in which the erosion velocity (the lowest speed at
+    which the pair erodes) lies. NaN for a missing side: (nan, v) if the slowest speed already
+    erodes, (v, nan) if none erodes."""
+    hits = [v for v in sorted(eroding) if eroding[v]]
+    if not hits:
+        return (max(eroding) if eroding else math.nan, math.nan)
+    below = [v for v in eroding if v < hits[0]]
+    return (max(below) if below else math.nan, hits[0])

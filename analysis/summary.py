@@ -47,7 +47,7 @@ def units_map(energy_unit: str) -> dict[str, str]:
         "substrate_removed": mass, "substrate_failed_mass": mass, "powder_mass": mass, "deposited": mass,
         "mass": mass, "target_loss": mass, "substrate_removed_particles": "SPH particles [1]",
         "removed_fraction": "1", "outside_fraction": "1", "failed_fraction": "1", "fragments": "1",
-        "erosion_velocity": "m/s", "v_cr": "m/s", "v_er": "m/s", "studied_max": "m/s", "sigma_TS": "Pa",
+        "erosion_velocity": "m/s", "erosion_bracket": "m/s", "v_cr": "m/s", "v_er": "m/s", "studied_max": "m/s", "sigma_TS": "Pa",
     }
 
 
@@ -193,7 +193,7 @@ def write_summary(res: Results, path: str | Path | None = None, **kwargs) -> Pat
 
 # written by `coldspray critical`, which also counts the bisection speeds under DIR/critical/
 # that this folder's store does not hold: a later `coldspray analyse` keeps them
-CRITICAL_KEYS = ("critical_velocity", "bond_outcomes", "erosion_velocity")
+CRITICAL_KEYS = ("critical_velocity", "bond_outcomes", "erosion_velocity", "erosion_bracket")
 
 
 def _keep_critical(path: Path, data: dict) -> None:

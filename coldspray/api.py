@@ -688,10 +688,15 @@ def critical(study, out: str | os.PathLike | None = None, *, tol: float = 10.0, 
     Runs the study's velocities into `out` (resumable), brackets the critical speed between the
     highest rebounded and the lowest bonded speed, and refines the bracket by bisection until it
     is at most `tol` m/s wide, running each extra speed into out/critical/vNNNN.N (resumable: a
-    speed already there is not recomputed). Returns {material: {target: v [m/s]}} with v the
+    speed already there is not recomputed). The erosion velocity (the lowest speed at which the
+    pair's target loses more mass than it deposits, or a particle shatters) is bracketed between
+    the fastest speed below it that does not erode and itself, and refined the same way in the
+    same runs. Returns {material: {target: v [m/s]}} with v the
     bonded end of the final bracket (NaN if no speed up to the largest studied one bonds; the
     slowest studied speed if it already bonds); writes it into out/summary.json as
-    "critical_velocity", with "bond_outcomes" {v: {label: outcome, bonded area fraction}}."""
+    "critical_velocity", with "bond_outcomes" {v: {label: outcome, bonded area fraction}},
+    "erosion_velocity" (the eroding end of its bracket, null when none erodes) and
+    "erosion_bracket" {material: {target: [lo, hi]}} [m/s]."""
     import json
     import math
     from coldspray.analysis.bonding import case_rings, critical_bracket, outcomes, pair_bonded
@@ -704,7 +709,8 @@ def critical(study, out: str | os.PathLike | None = None, *, tol: float = 10.0, 
         raise StudyError(f"{tol!r}: give a positive tolerance in m/s", field="--tol")
     out = Path(out) if out is not None else Path("results") / study.name
     run_study(study, out, jobs=jobs, progress=progress)
-    by_v, rings = {}, {}
+    from coldspray.analysis.erosion import case_erosion, erosion_bracket, erosion_velocities, pair_eroding
+    by_v, rings, ero = {}, {}, {}  # ero: erosion at every speed run, the bisection's included
 
     def collect(folder):
         res = open_results(folder)
@@ -713,6 +719,7 @@ def critical(study, out: str | os.PathLike | None = None, *, tol: float = 10.0, 
                 case_dir = Path(folder) / case_key(c.velocity)
                 by_v[c.velocity] = outcomes(c, study, case_dir)
                 rings[c.velocity] = case_rings(c, case_dir, study, study.dimension)
+                ero[c.velocity] = case_erosion(c, case_dir, study, by_v[c.velocity])
 
     collect(out)
     extra = out / "critical"
@@ -729,6 +736,10 @@ def critical(study, out: str | os.PathLike | None = None, *, tol: float = 10.0, 
             if not (math.isnan(lo) or math.isnan(hi)) and hi - lo > tol:
                 todo.append(round(0.5 * (lo + hi), 1))
             result[key] = hi
+        for eroding in pair_eroding(ero).values():
+            lo, hi = erosion_bracket(eroding)
+            if not (math.isnan(lo) or math.isnan(hi)) and hi - lo > tol:
+                todo.append(round(0.5 * (lo + hi), 1))
         if not todo or runs == max_runs:
             break
         for v in sorted(set(todo)):
@@ -740,18 +751,14 @@ def critical(study, out: str | os.PathLike | None = None, *, tol: float = 10.0, 
     summary = {}
     for (m, t), v in sorted(result.items()):
         summary.setdefault(m, {})[t] = v
-    from coldspray.analysis.erosion import erosion_velocities
     from coldspray.analysis.windows import nested, window_section
-    ero = {}  # erosion at every speed run, the bisection's included
-    more = sorted(p for p in extra.glob("v*") if (p / "study.h5").is_file()) if extra.is_dir() else []
-    for folder in [out] + more:
-        res = open_results(folder)
-        ero.update({c.velocity: res.erosion(c.velocity) for c in res.cases if c.status == "ok"})
     v_er = erosion_velocities(ero)
     path = out / "summary.json"
     data = json.loads(path.read_text()) if path.is_file() else {}
     data["critical_velocity"] = summary
     data["erosion_velocity"] = nested(v_er)
+    data["erosion_bracket"] = nested({key: [num(b) for b in erosion_bracket(eroding)]
+                                      for key, eroding in pair_eroding(ero).items()})
     win = window_section(result, v_er, None, study, max(ero) if ero else math.nan)
     win["energy_criterion"] = (data.get("windows") or {}).get("energy_criterion")  # from coldspray analyse
     data["windows"] = win

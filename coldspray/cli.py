@@ -286,7 +286,7 @@ def cmd_critical(args) -> int:
 def _print_erosion_velocity(res, study=None, from_summary: bool = False) -> None:
     """`erosion velocity: <material> on <target>: <v> m/s` (or `above <vmax> m/s`) per pair:
     as `coldspray critical` wrote it into summary.json (from_summary, bisection speeds
-    included), else from the stored cases."""
+    included, with the bisected bracket), else from the stored cases."""
     import json
     from coldspray.analysis.windows import describe_erosion_velocity
     path = res.folder / "summary.json"
@@ -299,9 +299,16 @@ def _print_erosion_velocity(res, study=None, from_summary: bool = False) -> None
     v_max = max((c.velocity for c in res.cases if c.status == "ok"), default=float("nan"))
     for extra in (res.folder / "critical").glob("v*/study.h5"):
         v_max = max(v_max, max(c.velocity for c in api.open_results(extra.parent).cases))
+    brackets = data.get("erosion_bracket") or {}
     for m, per in sorted(table.items()):
         for t, v in sorted(per.items()):
-            print(f"erosion velocity: {m} on {t}: {describe_erosion_velocity(v, v_max)}")
+            text = describe_erosion_velocity(v, v_max)
+            lo, hi = (brackets.get(m, {}).get(t) or [None, None])
+            if v is not None and hi is not None:
+                text += (f" (bracket {lo:g}-{hi:g} m/s: {lo:g} m/s does not erode)" if lo is not None else
+                         " (at most: the slowest speed run already erodes; add a lower speed to the study's "
+                         "`velocities` to bracket it)")
+            print(f"erosion velocity: {m} on {t}: {text}")
     bonding = (study or res.study).bonding.enabled if (study or res.study) is not None else False
     if not bonding:
         print("  (bonding off: no particle deposits, so any target mass lost counts as erosion)")

@@ -4,6 +4,7 @@
 import json
 import math
 import re
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -188,6 +189,62 @@ def test_critical_bisects_to_a_known_threshold(tmp_path, monkeypatch):
     runs.clear()
     assert api.critical(study, tmp_path / "res", tol=10.0, progress=False) == result
     assert runs == []
+
+
+def test_critical_bisects_the_erosion_velocity_in_the_same_runs(tmp_path, monkeypatch, capsys):
+    """api.critical on stand-in runs whose particle bonds from 537 m/s and whose target erodes
+    from exactly 873 m/s: both brackets are bisected to --tol, the erosion one into summary.json's
+    `erosion_velocity` and `erosion_bracket`, and the CLI prints it with its bracket."""
+    import json
+
+    from coldspray.analysis import erosion as er
+    study = parse_study(CU.replace("[300.0, 700.0]", "[300.0, 500.0, 1100.0]") + BOND, source="cu.toml")
+    runs, store = [], {}
+
+    def fake_run(s, out, **kw):
+        runs.extend(v for v in s.velocities if (str(out), v) not in store)
+        for v in s.velocities:
+            store[(str(out), v)] = v
+        (out / "study.h5").parent.mkdir(parents=True, exist_ok=True)
+        (out / "study.h5").write_text("")
+
+    def fake_open(folder):
+        cases = [SimpleNamespace(velocity=v, status="ok", frames=[]) for (f, v) in store if f == str(folder)]
+        return SimpleNamespace(cases=cases, folder=Path(folder), study=study)
+
+    def fake_erosion(case, folder, s, bond_outcomes=None):
+        return SimpleNamespace(pair_eroding=lambda: {("Cu-OFHC", "Cu-OFHC"): case.velocity >= 873.0})
+
+    monkeypatch.setattr(api, "run_study", fake_run)
+    monkeypatch.setattr(api, "open_results", fake_open)
+    monkeypatch.setattr(ab, "outcomes", lambda case, s, folder=None: [
+        ab.BondOutcome("1", "Cu-OFHC", "Cu-OFHC", case.velocity >= 537.0, 1.0, 1, 1, 0.0)])
+    monkeypatch.setattr(er, "case_erosion", fake_erosion)
+    result = api.critical(study, tmp_path / "res", tol=10.0, progress=False)
+    assert 537.0 <= result["Cu-OFHC"]["Cu-OFHC"] <= 547.0
+    summary = json.loads((tmp_path / "res" / "summary.json").read_text())
+    v_er = summary["erosion_velocity"]["Cu-OFHC"]["Cu-OFHC"]
+    lo, hi = summary["erosion_bracket"]["Cu-OFHC"]["Cu-OFHC"]
+    assert hi == v_er and 873.0 <= v_er <= 883.0 and v_er - 10.0 <= lo < 873.0
+    assert summary["windows"]["simulation"]["Cu-OFHC"]["Cu-OFHC"]["v_er"] == v_er
+    assert lo in runs and v_er in runs  # the erosion bracket's ends were run, not interpolated
+    # resumable: a second call runs nothing new
+    runs.clear()
+    api.critical(study, tmp_path / "res", tol=10.0, progress=False)
+    assert runs == []
+    from coldspray.cli import _print_erosion_velocity
+    _print_erosion_velocity(fake_open(tmp_path / "res"), study, from_summary=True)
+    assert f"erosion velocity: Cu-OFHC on Cu-OFHC: {v_er:g} m/s (bracket {lo:g}-{v_er:g} m/s" in capsys.readouterr().out
+
+
+def test_erosion_bracket_rules():
+    from coldspray.analysis.erosion import erosion_bracket
+    assert erosion_bracket({300: False, 700: False, 900: True, 1100: True}) == (700, 900)
+    assert erosion_bracket({300: False, 700: True, 900: False, 1100: True}) == (300, 700)  # the lowest eroding
+    lo, hi = erosion_bracket({300: True, 500: True})
+    assert math.isnan(lo) and hi == 300
+    lo, hi = erosion_bracket({300: False, 500: False})
+    assert lo == 500 and math.isnan(hi)
 
 
 def test_critical_needs_bonding():
