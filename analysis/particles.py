@@ -14,6 +14,10 @@ Measured on the first and last dump frames of a case (positions in metres):
 - flattening ratio [1]: final lateral extent of the particle's attached body (its largest
   cluster of SPH particles linked within ATTACH_LINK spacings: beyond the kernel's reach of the
   rest, a detached jet fragment no longer belongs to the splat) over its initial extent;
+- attached-body restitution [1]: the attached body's mean vertical velocity in the last dump over
+  the impact speed, beside the centre-of-mass restitution: debris leaving a fragmenting particle
+  (or a jet torn off a splat at rest) moves the centre of mass but is not the particle's rebound;
+  with the attached body's share of the particle's SPH particles;
 - peak plastic strain [1]: largest equivalent plastic strain in the particle at the end
   (plastic strain only grows, so the end value is the peak);
 - peak temperature [K]: hottest SPH particle of the particle over the dump frames; needs an
@@ -50,6 +54,13 @@ class ParticleOutcome:
     peak_temperature: float  # K (NaN when the engine has no temperature)
     impact_speed: float = float("nan")  # m/s, initial speed towards the substrate
     crater_depth: float = float("nan")  # m, substrate surface below the particle's footprint
+    attached_velocity: float = float("nan")  # m/s, vertical, up: the attached body's mean (last dump)
+    attached_fraction: float = float("nan")  # 1, the attached body's share of the SPH particles
+
+    @property
+    def attached_restitution(self) -> float:
+        """The attached body's rebound speed over the impact speed [1] (positive: moving away)."""
+        return self.attached_velocity / self.impact_speed if self.impact_speed > 0 else float("nan")
 
     @property
     def outcome(self) -> str:
@@ -99,9 +110,10 @@ def case_outcome(case: CaseData, folder: Path, dimension: int) -> CaseOutcome | 
         lateral = [a for a in range(dimension) if a != vert]
         w0 = max(np.ptp(x0[mine][:, a]) for a in lateral) + spacing
         body = x1[mine]
-        if spacing > 0:
-            body = body[attached_body(body, ATTACH_LINK * spacing)]
+        held = attached_body(body, ATTACH_LINK * spacing) if spacing > 0 else np.ones(len(body), bool)
+        body = body[held]
         w1 = max(np.ptp(body[:, a]) for a in lateral) + spacing
+        v_att = float(np.mean(f1["v"][order1][mine][held][:, vert])) if "v" in f1 and held.any() else float("nan")
         epl = f1["c_epl"][order1][mine]
         temp = _peak_over_frames(folder, case, "temperature", mine, f0, f1)
         under = top.copy()
@@ -112,7 +124,8 @@ def case_outcome(case: CaseData, folder: Path, dimension: int) -> CaseOutcome | 
             label=lab, restitution=e, final_velocity=float(v[-1]),
             rebounds=bool(v[-1] > REBOUND_FRACTION * abs(v[0])),
             flattening=float(w1 / w0), peak_plastic_strain=float(np.max(epl)) if epl.size else float("nan"),
-            peak_temperature=temp, impact_speed=float(abs(v[0])), crater_depth=crater_k))
+            peak_temperature=temp, impact_speed=float(abs(v[0])), crater_depth=crater_k,
+            attached_velocity=v_att, attached_fraction=float(held.mean()) if held.size else float("nan")))
     return CaseOutcome(velocity=case.velocity, crater_depth=crater, particles=tuple(out))
 
 

@@ -165,7 +165,8 @@ def _particles_section(outcomes, window) -> str:
         if o is None:
             continue
         for p in o.particles:
-            rows.append([f"{v:g}", p.label, f"{p.restitution:+.3f}", f"{p.final_velocity:+.1f}",
+            rows.append([f"{v:g}", p.label, f"{p.restitution:+.3f}",
+                         f"{p.attached_restitution:+.3f} ({p.attached_fraction:.0%})", f"{p.final_velocity:+.1f}",
                          p.outcome, f"{p.flattening:.3f}", f"{p.peak_plastic_strain:.3f}",
                          "n/a" if p.peak_temperature != p.peak_temperature else f"{p.peak_temperature:.0f}",
                          f"{p.crater_depth * 1e6:.3f}", f"{o.crater_depth * 1e6:.3f}"])
@@ -183,8 +184,11 @@ faster than {REBOUND_FRACTION:.0%} of the impact speed), <i>approaching</i> (sti
 that fast: the impact is not over), <i>stuck</i> (at rest on the target; the engine has no adhesion
 model, so this is not a bond). Crater depth: deepest point of the substrate's top layer below its
 original level, under the particle's final footprint and anywhere in the case. Flattening: final over
-initial lateral extent. Peak T: hottest SPH particle over the dump frames.</p>
-{_table(["v [m/s]", "particle", "restitution [1]", "final v [m/s]", "outcome", "flattening [1]",
+initial lateral extent of the attached body. Attached body: the particle's largest cluster of SPH
+particles (linked within the kernel's reach), its rebound speed over the impact speed and its share of
+the particle; it differs from the centre-of-mass restitution where debris leaves the particle. Peak T:
+hottest SPH particle over the dump frames.</p>
+{_table(["v [m/s]", "particle", "restitution [1]", "attached body: e [1] (share)", "final v [m/s]", "outcome", "flattening [1]",
          "peak plastic strain [1]", "peak T [K]", "crater under it [um]", "crater depth, case [um]"], rows)}
 <p>Energy criterion against rebound behaviour (flagged, not hidden):</p><ul>{flag_html}</ul>"""
 

@@ -38,6 +38,7 @@ def units_map(energy_unit: str) -> dict[str, str]:
         "ALLVD_over_E0": "1", "ALLAE_over_E0": "1", "ALLAE_over_ALLIE": "1", "numerical_share": "1",
         "energy_balance_error": "1", "ALLSE_share": "1",
         "restitution": "1", "final_velocity": "m/s", "impact_speed": "m/s",
+        "attached_restitution": "1", "attached_velocity": "m/s", "attached_fraction": "1",
         "crater_depth": "m", "flattening": "1", "peak_temperature": "K", "peak_plastic_strain": "1",
         "lower": "m/s", "upper": "m/s", "v_min": "m/s", "r_min": "1", "threshold": "1", "rise": "1",
         "substrate_failed": "substrate SPH particles [1]",
@@ -175,6 +176,8 @@ def _case_numbers(c, window: float) -> dict:
 def _particle(p) -> dict:
     return {"label": p.label, "outcome": p.outcome, "restitution": num(p.restitution),
             "final_velocity": num(p.final_velocity), "impact_speed": num(p.impact_speed),
+            "attached_restitution": num(p.attached_restitution), "attached_velocity": num(p.attached_velocity),
+            "attached_fraction": num(p.attached_fraction),
             "crater_depth": num(p.crater_depth), "flattening": num(p.flattening),
             "peak_temperature": num(p.peak_temperature),
             "peak_plastic_strain": num(p.peak_plastic_strain)}

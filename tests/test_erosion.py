@@ -186,3 +186,24 @@ def test_a_real_run_writes_the_erosion_keys(elastic_run, capsys):
     assert main(["analyse", str(out)]) == 0
     printed = capsys.readouterr().out
     assert re.search(r"erosion velocity: Ti-elastic on Ti-elastic: above 50 m/s", printed), printed
+
+
+def test_attached_body_restitution_leaves_the_debris_out(tmp_path):
+    """A particle at rest on the block with a piece of 4 of its SPH particles flying up at 300 m/s
+    far above it: the centre of mass moves up, so its restitution is positive and the rule calls it
+    rebounded; the attached body (the largest cluster) is at rest, its restitution 0, its share
+    of the particle's SPH particles (n - 4) / n."""
+    from coldspray.analysis.particles import case_outcome
+    rows, n = [], 0
+    for k, (t, x, y) in enumerate(disc()):
+        piece = k < 4
+        rows.append((t, x, y + (30 * L0 if piece else 0.0), 300.0 if piece else 0.0, 0.0))
+        n += 1
+    rows += [(t, x, y, 0.0, 0.0) for t, x, y in block()]
+    case = make_case(tmp_path / "v0700", rows)
+    v_com = 300.0 * 4 / n
+    case.velocity_of = {"1": np.array([[0.0, -700.0], [0.0, v_com]])}
+    (p,) = case_outcome(case, tmp_path / "v0700", 2).particles
+    assert p.restitution == pytest.approx(v_com / 700.0) and p.outcome == "rebounded"
+    assert p.attached_restitution == pytest.approx(0.0, abs=1e-12)
+    assert p.attached_fraction == pytest.approx((n - 4) / n)

@@ -17,7 +17,8 @@ CASE_KEYS = {"velocity", "status", "cause", "end_time", "wall_time", "E0", "ener
              "ALLSE_share", "energy_balance_error", "crater_depth", "particles", "substrate_failed", "erosion",
              "damage_cutoff"}
 PARTICLE_KEYS = {"label", "outcome", "restitution", "final_velocity", "impact_speed", "crater_depth",
-                 "flattening", "peak_temperature", "peak_plastic_strain"}
+                 "flattening", "peak_temperature", "peak_plastic_strain", "attached_restitution",
+                 "attached_velocity", "attached_fraction"}
 
 
 def _strict(text):
@@ -93,6 +94,9 @@ def test_summary_values_match_the_store(summary):
         for p in entry["particles"]:
             v = c.velocity_of[p["label"]][:, -1]
             assert p["restitution"] == pytest.approx(-v[-1] / v[0])
+            assert 0.5 < p["attached_fraction"] <= 1.0
+            if p["attached_fraction"] == 1.0:  # the whole particle: its mean velocity is the centre of mass's
+                assert p["attached_restitution"] == pytest.approx(p["restitution"], rel=1e-6, abs=1e-9)
             assert p["outcome"] in ("rebounded", "approaching", "stuck")
             assert p["peak_temperature"] is None  # the stock engine has no temperature: null, not NaN
             assert p["crater_depth"] >= 0.0 and p["flattening"] > 0.0 and math.isfinite(p["peak_plastic_strain"])
