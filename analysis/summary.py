@@ -48,7 +48,8 @@ def units_map(energy_unit: str) -> dict[str, str]:
         "substrate_removed": mass, "substrate_failed_mass": mass, "powder_mass": mass, "deposited": mass,
         "mass": mass, "target_loss": mass, "substrate_removed_particles": "SPH particles [1]",
         "removed_fraction": "1", "outside_fraction": "1", "failed_fraction": "1", "fragments": "1",
-        "erosion_velocity": "m/s", "erosion_bracket": "m/s", "v_cr": "m/s", "v_er": "m/s", "studied_max": "m/s", "sigma_TS": "Pa",
+        "erosion_velocity": "m/s", "erosion_bracket": "m/s", "v_cr": "m/s", "v_er": "m/s", "studied_max": "m/s",
+        "sigma_TS": "Pa",
     }
 
 
