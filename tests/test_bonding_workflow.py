@@ -150,29 +150,41 @@ def test_critical_bracket_rules():
     assert lo == 500 and math.isnan(hi)
 
 
-def test_critical_bisects_to_a_known_threshold(tmp_path, monkeypatch):
-    """api.critical on stand-in runs whose particle bonds from exactly 537 m/s."""
-    study = parse_study(CU.replace("[300.0, 700.0]", "[300.0, 500.0, 900.0]") + BOND, source="cu.toml")
+def stand_in_runs(monkeypatch, study, bonds_from: float, erodes_from: float | None = None):
+    """api.critical's runs replaced by stand-ins: each speed run is recorded (the list returned,
+    new speeds only), its particle bonds from `bonds_from` [m/s] and its target erodes from
+    `erodes_from` (None: stand-ins have no dumps, so no erosion). Returns (runs, open_results)."""
+    from coldspray.analysis import erosion as er
     runs, store = [], {}
 
     def fake_run(s, out, **kw):
         runs.extend(v for v in s.velocities if (str(out), v) not in store)
         for v in s.velocities:
             store[(str(out), v)] = v
-        (tmp_path / out.name).mkdir(exist_ok=True)
         (out / "study.h5").parent.mkdir(parents=True, exist_ok=True)
         (out / "study.h5").write_text("")
 
     def fake_open(folder):
         cases = [SimpleNamespace(velocity=v, status="ok", frames=[]) for (f, v) in store if f == str(folder)]
-        return SimpleNamespace(cases=cases, erosion=lambda v: None)  # stand-ins have no dumps
+        return SimpleNamespace(cases=cases, folder=Path(folder), study=study)
 
-    def fake_outcomes(case, s, folder=None):
-        return [ab.BondOutcome("1", "Cu-OFHC", "Cu-OFHC", case.velocity >= 537.0, 1.0, 1, 1, 0.0)]
+    def fake_erosion(case, folder, s, bond_outcomes=None):
+        if erodes_from is None:
+            return None
+        return SimpleNamespace(pair_eroding=lambda: {("Cu-OFHC", "Cu-OFHC"): case.velocity >= erodes_from})
 
     monkeypatch.setattr(api, "run_study", fake_run)
     monkeypatch.setattr(api, "open_results", fake_open)
-    monkeypatch.setattr(ab, "outcomes", fake_outcomes)
+    monkeypatch.setattr(ab, "outcomes", lambda case, s, folder=None: [
+        ab.BondOutcome("1", "Cu-OFHC", "Cu-OFHC", case.velocity >= bonds_from, 1.0, 1, 1, 0.0)])
+    monkeypatch.setattr(er, "case_erosion", fake_erosion)
+    return runs, fake_open
+
+
+def test_critical_bisects_to_a_known_threshold(tmp_path, monkeypatch):
+    """api.critical on stand-in runs whose particle bonds from exactly 537 m/s."""
+    study = parse_study(CU.replace("[300.0, 700.0]", "[300.0, 500.0, 900.0]") + BOND, source="cu.toml")
+    runs, _ = stand_in_runs(monkeypatch, study, bonds_from=537.0)
     result = api.critical(study, tmp_path / "res", tol=10.0, progress=False)
     v = result["Cu-OFHC"]["Cu-OFHC"]
     assert 537.0 <= v <= 547.0
@@ -195,31 +207,8 @@ def test_critical_bisects_the_erosion_velocity_in_the_same_runs(tmp_path, monkey
     """api.critical on stand-in runs whose particle bonds from 537 m/s and whose target erodes
     from exactly 873 m/s: both brackets are bisected to --tol, the erosion one into summary.json's
     `erosion_velocity` and `erosion_bracket`, and the CLI prints it with its bracket."""
-    import json
-
-    from coldspray.analysis import erosion as er
     study = parse_study(CU.replace("[300.0, 700.0]", "[300.0, 500.0, 1100.0]") + BOND, source="cu.toml")
-    runs, store = [], {}
-
-    def fake_run(s, out, **kw):
-        runs.extend(v for v in s.velocities if (str(out), v) not in store)
-        for v in s.velocities:
-            store[(str(out), v)] = v
-        (out / "study.h5").parent.mkdir(parents=True, exist_ok=True)
-        (out / "study.h5").write_text("")
-
-    def fake_open(folder):
-        cases = [SimpleNamespace(velocity=v, status="ok", frames=[]) for (f, v) in store if f == str(folder)]
-        return SimpleNamespace(cases=cases, folder=Path(folder), study=study)
-
-    def fake_erosion(case, folder, s, bond_outcomes=None):
-        return SimpleNamespace(pair_eroding=lambda: {("Cu-OFHC", "Cu-OFHC"): case.velocity >= 873.0})
-
-    monkeypatch.setattr(api, "run_study", fake_run)
-    monkeypatch.setattr(api, "open_results", fake_open)
-    monkeypatch.setattr(ab, "outcomes", lambda case, s, folder=None: [
-        ab.BondOutcome("1", "Cu-OFHC", "Cu-OFHC", case.velocity >= 537.0, 1.0, 1, 1, 0.0)])
-    monkeypatch.setattr(er, "case_erosion", fake_erosion)
+    runs, fake_open = stand_in_runs(monkeypatch, study, bonds_from=537.0, erodes_from=873.0)
     result = api.critical(study, tmp_path / "res", tol=10.0, progress=False)
     assert 537.0 <= result["Cu-OFHC"]["Cu-OFHC"] <= 547.0
     summary = json.loads((tmp_path / "res" / "summary.json").read_text())

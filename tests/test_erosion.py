@@ -194,11 +194,8 @@ def test_attached_body_restitution_leaves_the_debris_out(tmp_path):
     rebounded; the attached body (the largest cluster) is at rest, its restitution 0, its share
     of the particle's SPH particles (n - 4) / n."""
     from coldspray.analysis.particles import case_outcome
-    rows, n = [], 0
-    for k, (t, x, y) in enumerate(disc()):
-        piece = k < 4
-        rows.append((t, x, y + (30 * L0 if piece else 0.0), 300.0 if piece else 0.0, 0.0))
-        n += 1
+    n = len(disc())
+    rows = [(t, x, y + 30 * L0, 300.0, 0.0) if k < 4 else (t, x, y, 0.0, 0.0) for k, (t, x, y) in enumerate(disc())]
     rows += [(t, x, y, 0.0, 0.0) for t, x, y in block()]
     case = make_case(tmp_path / "v0700", rows)
     v_com = 300.0 * 4 / n
