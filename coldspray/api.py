@@ -681,7 +681,7 @@ def open_results(path: str | os.PathLike) -> Results:
 
 
 def critical(study, out: str | os.PathLike | None = None, *, tol: float = 10.0, jobs: int = 0,
-             progress: bool = True, max_runs: int = 40) -> dict:
+             progress: bool = True, max_runs: int = 40, erosion: bool = True) -> dict:
     """Critical velocity per (particle material, target material): the lowest impact speed at
     which every particle of the pair stays bonded at the end time (needs [bonding] enabled).
 
@@ -691,7 +691,8 @@ def critical(study, out: str | os.PathLike | None = None, *, tol: float = 10.0, 
     speed already there is not recomputed). The erosion velocity (the lowest speed at which the
     pair's target loses more mass than it deposits, or a particle shatters) is bracketed between
     the fastest speed below it that does not erode and itself, and refined the same way in the
-    same runs. Returns {material: {target: v [m/s]}} with v the
+    same runs; with `erosion=False` only the critical bracket is refined (the erosion velocity and
+    bracket are still written, from the speeds run). Returns {material: {target: v [m/s]}} with v the
     bonded end of the final bracket (NaN if no speed up to the largest studied one bonds; the
     slowest studied speed if it already bonds); writes it into out/summary.json as
     "critical_velocity", with "bond_outcomes" {v: {label: outcome, bonded area fraction}},
@@ -736,7 +737,7 @@ def critical(study, out: str | os.PathLike | None = None, *, tol: float = 10.0, 
             if not (math.isnan(lo) or math.isnan(hi)) and hi - lo > tol:
                 todo.append(round(0.5 * (lo + hi), 1))
             result[key] = hi
-        for eroding in pair_eroding(ero).values():
+        for eroding in (pair_eroding(ero).values() if erosion else ()):
             lo, hi = erosion_bracket(eroding)
             if not (math.isnan(lo) or math.isnan(hi)) and hi - lo > tol:
                 todo.append(round(0.5 * (lo + hi), 1))

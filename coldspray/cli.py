@@ -273,7 +273,8 @@ def _bonded_per_pair(summary: Path) -> dict:
 def cmd_critical(args) -> int:
     from coldspray.analysis.bonding import describe_critical
     study = api.load_study(args.study)
-    result = api.critical(study, args.out, tol=args.tol, jobs=args.jobs, progress=not args.quiet)
+    result = api.critical(study, args.out, tol=args.tol, jobs=args.jobs, progress=not args.quiet,
+                          erosion=not args.no_erosion)
     bonded = _bonded_per_pair(Path(args.out or f"results/{study.name}") / "summary.json")
     for m, per in result.items():
         for t, v in per.items():
@@ -513,6 +514,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("study", help="study TOML file or shipped study name, with [bonding] enabled")
     p.add_argument("--out", help="output folder (default results/STUDY); resumable")
     p.add_argument("--tol", type=float, default=10.0, help="bracket width to stop at [m/s] (default 10)")
+    p.add_argument("--no-erosion", action="store_true",
+                   help="refine only the critical velocity: the erosion bracket is not bisected "
+                        "(its figures come from the speeds run)")
     p.add_argument("-j", "--jobs", type=int, default=0, help="cases at once (default: one per core)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=cmd_critical)

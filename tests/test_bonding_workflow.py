@@ -226,6 +226,24 @@ def test_critical_bisects_the_erosion_velocity_in_the_same_runs(tmp_path, monkey
     assert f"erosion velocity: Cu-OFHC on Cu-OFHC: {v_er:g} m/s (bracket {lo:g}-{v_er:g} m/s" in capsys.readouterr().out
 
 
+def test_critical_no_erosion_refines_only_the_critical_bracket(tmp_path, monkeypatch, capsys):
+    """`coldspray critical --no-erosion` on the stand-ins of the test above: only v_cr is bisected
+    (500-1100 m/s, so 800 m/s is its first step); the erosion bracket stays at what those runs
+    give (800-1100 m/s), summary.json holds it and the CLI prints it."""
+    text = CU.replace("[300.0, 700.0]", "[300.0, 500.0, 1100.0]") + BOND
+    (tmp_path / "cu.toml").write_text(text)
+    study = parse_study(text, source="cu.toml")
+    runs, _ = stand_in_runs(monkeypatch, study, bonds_from=537.0, erodes_from=873.0)
+    assert main(["critical", str(tmp_path / "cu.toml"), "--out", str(tmp_path / "res"), "--tol", "10",
+                 "--no-erosion", "--quiet"]) == 0
+    assert 800.0 in runs and not any(800.0 < v < 1100.0 for v in runs)  # no erosion bisection
+    summary = json.loads((tmp_path / "res" / "summary.json").read_text())
+    assert 537.0 <= summary["critical_velocity"]["Cu-OFHC"]["Cu-OFHC"] <= 547.0
+    lo, hi = summary["erosion_bracket"]["Cu-OFHC"]["Cu-OFHC"]
+    assert (lo, hi) == (800.0, 1100.0)
+    assert "erosion velocity: Cu-OFHC on Cu-OFHC: 1100 m/s (bracket 800-1100 m/s" in capsys.readouterr().out
+
+
 def test_erosion_bracket_rules():
     from coldspray.analysis.erosion import erosion_bracket
     assert erosion_bracket({300: False, 700: False, 900: True, 1100: True}) == (700, 900)
