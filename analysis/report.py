@@ -50,7 +50,7 @@ def build_report(path: str | Path, rise: float = 0.5, r_window: float = DEFAULT_
     parts = [_head(res), _summary(res, ok, window, flags, r_window),
              _window_section(res, ok, window, rise, r_window), _energy_section(res),
              _particles_section(outcomes, window), _boundary_section(damage), _cutoff_section(cutoffs), _schmidt_section(res, window),
-             erosion_html,
+             erosion_html, _sensitivity_section(res.folder),
              _agreement_section(res, window), _figures_section(figures), _config_section(res)]
     out = res.folder / "report.html"
     out.write_text("\n".join(parts) + "\n</body></html>\n", encoding="utf-8")
@@ -224,6 +224,49 @@ def _cutoff_section(cutoffs) -> str:
 the share of its plastic strain gathered there, the SPH particles it held back at least once, and
 those that would have failed (D + withheld damage &ge; 1) without it (last dump frame).</p>
 <ul>{items}</ul>"""
+
+
+def _num(x) -> str:
+    return "-" if x is None else f"{x:.0f}"
+
+
+def _sensitivity_section(folder: Path) -> str:
+    """The numerical sensitivity (`coldspray sensitivity`, issue 12 item 3) when this folder is
+    one: its sensitivity.json, or its parent's when this is that run's `base`."""
+    import json
+    import math
+    path = folder / "sensitivity.json"
+    if not path.is_file() and folder.name == "base":
+        path = folder.parent / "sensitivity.json"
+    if not path.is_file():
+        return ""
+    data = json.loads(path.read_text())
+
+    def pct(x):
+        return "-" if x is None else f"{x:+.1%}"
+    rows = []
+    for name, e in data["variants"].items():
+        w = e.get("window")
+        edges = ("no window" if w is None or w.get("flat") else
+                 f"{'<=' if w['open_low'] else ''}{_num(w['lower'])} to {'>=' if w['open_high'] else ''}{_num(w['upper'])}")
+        d_r = [abs(x) if x is not None else math.inf for x in e["dR"].values()]
+        crit = "; ".join(f"{pair}: {'none' if c['v_cr'] is None else ('at most ' if c['open_low'] else '') + format(c['v_cr'], 'g')}"
+                         + ("" if name == data["base"] else f" ({pct(c['d'])})")
+                         for pair, c in (data.get("critical") or {}).get(name, {}).items())
+        rows.append([name, edges, "" if name == data["base"] else f"{pct(e.get('d_lower'))}, {pct(e.get('d_upper'))}",
+                     "" if name == data["base"] else ("-" if not d_r else f"{max(d_r):.1%}"), crit or "-"])
+    worst = [f"R {data['max_dR']:.1%}" if data.get("max_dR") is not None else "R: a variant did not finish",
+             f"window edges {data['max_d_edge']:.1%}"]
+    if "critical" in data:
+        worst.append("v_cr " + ("out of range (none, or open low)" if data.get("max_d_vcr") is None
+                                else f"{data['max_d_vcr']:.1%}"))
+    verdict = "within" if data["within_tolerance"] else "OUTSIDE"
+    return f"""<h2>Numerical sensitivity</h2>
+<p>The study run with each numerical parameter scaled (`coldspray sensitivity`, {_e(path)}). A result
+that moves with the time step, the viscosity or the hourglass control is numerical. Largest change:
+{_e(', '.join(worst))}: {verdict} the {data['tolerance']:.0%} target.</p>
+{_table(["variant", "window [m/s]", "edge change (lower, upper)", "largest |change of R|",
+         "critical velocity v_cr [m/s] (change)"], rows)}"""
 
 
 def _schmidt_section(res, window) -> str:

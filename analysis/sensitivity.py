@@ -68,6 +68,54 @@ def sensitivity(folders: dict[str, Path], base: str = "base", rise: float = 0.5)
     return out
 
 
+def add_critical(result: dict, v_cr: dict) -> dict:
+    """Add to a sensitivity() result how the critical velocity moves: v_cr {variant: ({(material,
+    target): m/s}, slowest speed run [m/s])}. Per variant and pair "critical" holds v_cr, its
+    relative change against the base run and whether its bracket is open low (the slowest speed
+    already bonds, so v_cr is at most that); a missing or NaN v_cr (no speed bonds, or the window
+    closes again above it) counts as out of tolerance, as does an open-low change."""
+    base = result["base"]
+    ref, _ = v_cr[base]
+    out, worst = {}, 0.0
+    for name, (found, slowest) in v_cr.items():
+        entry = {}
+        for pair, v0 in ref.items():
+            v = found.get(pair, math.nan)
+            key = f"{pair[0]} on {pair[1]}"
+            open_low = math.isfinite(v) and v <= slowest
+            d = v / v0 - 1.0 if math.isfinite(v) and math.isfinite(v0) and v0 else math.nan
+            entry[key] = {"v_cr": v, "d": d, "open_low": open_low}
+            if name != base:
+                worst = max(worst, abs(d) if math.isfinite(d) and not open_low else math.inf)
+        out[name] = entry
+    result["critical"] = out
+    result["max_d_vcr"] = worst
+    result["within_tolerance"] = bool(result["within_tolerance"] and worst <= result["tolerance"])
+    return result
+
+
+def _critical_lines(result: dict) -> list[str]:
+    lines = ["", "Critical velocity v_cr [m/s] from interface bonding per variant (change against the base run):"]
+    for name, entry in result["critical"].items():
+        cells = []
+        for pair, e in entry.items():
+            v, d = e["v_cr"], e["d"]
+            if not math.isfinite(v):
+                text = "none"
+            else:
+                text = f"{'at most ' if e['open_low'] else ''}{v:g}"
+            if name != result["base"]:
+                text += f" ({d:+.1%})" if math.isfinite(d) else " (-)"
+            cells.append(f"{pair}: {text}")
+        lines.append(f"  {name:<26} " + "; ".join(cells))
+    lines.append(f"Largest change of v_cr: {_vcr_change(result['max_d_vcr'])}.")
+    return lines
+
+
+def _vcr_change(x: float) -> str:
+    return f"{x:.1%}" if math.isfinite(x) else "unbounded (a variant's v_cr is open low or none)"
+
+
 def sensitivity_table(result: dict) -> str:
     """Text table of a sensitivity() result: R per velocity and variant, change against base."""
     variants = result["variants"]
@@ -97,8 +145,11 @@ def sensitivity_table(result: dict) -> str:
             if "d_lower" in e and n != result["base"]:
                 text += f"  (edges {e['d_lower']:+.1%}, {e['d_upper']:+.1%})"
         lines.append(f"  {n:<26} {text}")
+    if "critical" in result:
+        lines += _critical_lines(result)
     verdict = "within" if result["within_tolerance"] else "OUTSIDE"
-    lines.append(f"Largest change: R {result['max_dR']:.1%}, window edges {result['max_d_edge']:.1%}: "
+    vcr = f", v_cr {_vcr_change(result['max_d_vcr'])}" if "critical" in result else ""
+    lines.append(f"Largest change: R {result['max_dR']:.1%}, window edges {result['max_d_edge']:.1%}{vcr}: "
                  f"{verdict} the {result['tolerance']:.0%} target.")
     return "\n".join(lines)
 
@@ -114,6 +165,6 @@ def write(result: dict, path: Path) -> Path:
             return {k: strict(v) for k, v in x.items()}
         return None if isinstance(x, float) and not math.isfinite(x) else x
     out = dict(strict(keyed(result)), units={"R": "1", "dR": "1 (relative change)", "velocity keys": "m/s",
-                                             "window": "m/s"})
+                                             "window": "m/s", "v_cr": "m/s", "d": "1 (relative change)"})
     path.write_text(json.dumps(out, indent=1, allow_nan=False))
     return path

@@ -434,13 +434,19 @@ SENSITIVITY_KEYS = {e.name: e.sensitivity_keys for e in engines.all_engines()}
 
 
 def sensitivity(study, out: str | os.PathLike | None = None, *, keys=None,
-                factors=(0.5, 2.0), jobs: int = 0, progress: bool = True, rise: float = 0.5) -> dict:
+                factors=(0.5, 2.0), jobs: int = 0, progress: bool = True, rise: float = 0.5,
+                critical: bool = False, tol: float = 20.0) -> dict:
     """Run the study (out/base) and one variant per numerics key and factor (out/KEY-xF, the
     key's value times F; a key "a+b" scales a and b together; default SENSITIVITY_KEYS of the
     study's engine), and return how R(v) and the
     window move (analysis.sensitivity); writes out/sensitivity.json. A result that moves with
-    these is a numerical artefact."""
+    these is a numerical artefact. With `critical` (a study with [bonding] enabled) each run is
+    `critical(..., tol=tol, erosion=False)` instead, and the result also holds how the critical
+    velocity of each (material, target) pair moves ("critical", "max_d_vcr")."""
     from coldspray.analysis import sensitivity as sens
+    if critical and not study.bonding.enabled:
+        raise StudyError("--critical needs [bonding] enabled = true in the study (the critical "
+                         "velocity comes from interface bonding)", source=study.source, field="bonding.enabled")
     keys = SENSITIVITY_KEYS[study.engine] if keys is None else keys
     if not keys:
         raise StudyError("give at least one numerics key to vary", field="--vary")
@@ -464,13 +470,24 @@ def sensitivity(study, out: str | os.PathLike | None = None, *, keys=None,
             scaled = {k: v * f if isinstance(v, float) else max(1, round(v * f)) for k, v in values.items()}
             variants[sens.variant_name("+".join(names), f)] = with_numerics(study, **scaled)
     folders = {"base": out / "base"}
-    run_study(study, folders["base"], jobs=jobs, progress=progress)
+    v_cr = {}
+
+    def run(s, name):
+        if critical:  # v_cr {(material, target): m/s} and the slowest speed run (open-low brackets)
+            found = _critical_velocities(s, folders[name], tol=tol, jobs=jobs, progress=progress, erosion=False)
+            v_cr[name] = ({(m, t): v for m, per in found.items() for t, v in per.items()}, min(s.velocities))
+        else:
+            run_study(s, folders[name], jobs=jobs, progress=progress)
+
+    run(study, "base")
     for name, variant in variants.items():
         if progress:
             print(f"variant {name} -> {out / name}")
-        run_study(variant, out / name, jobs=jobs, progress=progress)
         folders[name] = out / name
+        run(variant, name)
     result = sens.sensitivity(folders, rise=rise)
+    if critical:
+        sens.add_critical(result, v_cr)
     sens.write(result, out / "sensitivity.json")
     return result
 
@@ -775,6 +792,9 @@ def critical(study, out: str | os.PathLike | None = None, *, tol: float = 10.0, 
         for v, outs in sorted(by_v.items())}
     path.write_text(json.dumps(data, indent=2, allow_nan=True) + "\n")
     return summary
+
+
+_critical_velocities = critical  # for sensitivity(), whose `critical` flag shadows the name
 
 
 def _ring_fields(ring, num) -> dict:

@@ -190,7 +190,7 @@ def cmd_sensitivity(args) -> int:
         raise StudyError(f"value {args.jobs} is out of range; allowed: >= 1, or 0 for one per core",
                          field="--jobs")
     result = api.sensitivity(study, args.out, keys=keys, factors=factors, jobs=args.jobs,
-                             progress=not args.quiet)
+                             progress=not args.quiet, critical=args.critical, tol=args.tol)
     print(api.sensitivity_table(result))
     return 0
 
@@ -363,9 +363,12 @@ COMMAND_TEXT = {
                     "example:\n  coldspray convergence seed-2d --ppd 10,15 -v 700 -v 900 -v 1100 -j 2"),
     "sensitivity": ("Run the study as given (OUT/base) and with each numerical parameter scaled "
                     "by each factor (OUT/KEY-xF), and print how R(v) and the window move. A result "
-                    "that moves with the time step, viscosity or hourglass control is numerical.",
-                    "example:\n  coldspray sensitivity seed-2d --vary timestep_safety,q1 "
-                    "--factors 0.5,2 -v 700 -v 900 -v 1100"),
+                    "that moves with the time step, viscosity or hourglass control is numerical. "
+                    "With --critical (a bonding study) every run is a `coldspray critical` and the "
+                    "table also shows how the critical velocity moves.",
+                    "examples:\n  coldspray sensitivity seed-2d --vary timestep_safety,q1 "
+                    "--factors 0.5,2 -v 700 -v 900 -v 1100\n"
+                    "  coldspray sensitivity cu-cu-12um-bond --critical --tol 20 -j 2"),
     "interface": ("Interface diagnostics of a finished study (coldspray engine): per velocity and "
                   "body the peak contact size, plastic strain, temperature and jet speed, and the "
                   "onset of adiabatic shear instability (model and observed).",
@@ -497,6 +500,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-v", "--velocity", type=float, action="append",
                    help="impact velocity in m/s (repeatable); default: the study's list")
     p.add_argument("--out", help="output folder (default results/STUDY-sensitivity)")
+    p.add_argument("--critical", action="store_true",
+                   help="bonding studies: run `coldspray critical` (v_cr only) for the base and every "
+                        "variant and report how v_cr moves")
+    p.add_argument("--tol", type=float, default=20.0,
+                   help="with --critical: bracket width to stop the bisection at [m/s] (default 20)")
     p.add_argument("-j", "--jobs", type=int, default=0, help="cases at once (default: one per core)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=cmd_sensitivity)

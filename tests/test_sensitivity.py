@@ -62,3 +62,53 @@ def test_a_variant_that_lost_a_velocity_is_out_of_tolerance(monkeypatch):
     only = sens.sensitivity({"base": "base", "same": "same"})
     assert only["within_tolerance"] and only["max_dR"] == 0.0
     assert not sens.sensitivity({"base": "base"})["within_tolerance"]  # nothing was varied
+
+
+def test_critical_changes_count_open_low_and_lost_critical_velocities_as_out_of_tolerance():
+    from coldspray.analysis.sensitivity import add_critical
+    pair = ("Cu-OFHC", "Cu-OFHC")
+    base = {"base": "base", "tolerance": 0.05, "within_tolerance": True, "max_dR": 0.0, "max_d_edge": 0.0,
+            "variants": {}}
+    small = add_critical(dict(base), {"base": ({pair: 543.8}, 450.0), "a-x2": ({pair: 562.5}, 450.0)})
+    assert small["critical"]["a-x2"]["Cu-OFHC on Cu-OFHC"]["d"] == pytest.approx(562.5 / 543.8 - 1)
+    assert small["max_d_vcr"] == pytest.approx(0.0344, abs=1e-4) and small["within_tolerance"]
+    # the measured hourglass rows of docs/numerics.md: at most 450 (open low) and 506.2 m/s
+    hg = add_critical(dict(base), {"base": ({pair: 543.8}, 450.0), "hg-x0.5": ({pair: 450.0}, 450.0),
+                                   "hg-x2": ({pair: 506.2}, 450.0)})
+    assert hg["critical"]["hg-x0.5"]["Cu-OFHC on Cu-OFHC"]["open_low"]
+    assert hg["max_d_vcr"] == math.inf and not hg["within_tolerance"]
+    lost = add_critical(dict(base), {"base": ({pair: 581.2}, 450.0), "t-x2": ({pair: math.nan}, 450.0)})
+    assert lost["max_d_vcr"] == math.inf and not lost["within_tolerance"]
+    text = sensitivity_table(dict(hg, variants={}))
+    assert "hg-x0.5" in text and "at most 450" in text and "506.2 (-6.9%)" in text
+
+
+@pytest.mark.lammps
+def test_critical_sensitivity_of_a_parameter_outside_the_physics_is_zero(tmp_path, capsys):
+    """`coldspray sensitivity --critical` on the small 2D bonding disc: energy_tolerance only
+    decides when a run is stopped, so v_cr must not move; the table and the report show it."""
+    from conftest import disc_study_text
+    text = disc_study_text("cu-bond-2d", "Cu-OFHC", "Cu-OFHC", "[300.0, 700.0]", "12e-9",
+                           rest="[contact]\nfriction = 0.3\n[numerics]\nparticles_per_diameter = 8\n"
+                                "chunk_steps = 20\nframes = 1\n") \
+        + "\n[bonding]\nenabled = true\nstrain_threshold = 0.5\nstrength = 2e9\nfracture_energy = 1000.0\n"
+    (tmp_path / "cu.toml").write_text(text)
+    out = tmp_path / "sens"
+    assert main(["sensitivity", str(tmp_path / "cu.toml"), "--vary", "energy_tolerance", "--factors", "0.5",
+                 "--critical", "--tol", "200", "--out", str(out), "--quiet", "-j", "2"]) == 0
+    printed = capsys.readouterr().out
+    saved = json.loads((out / "sensitivity.json").read_text())
+    v0 = saved["critical"]["base"]["Cu-OFHC on Cu-OFHC"]["v_cr"]
+    assert 300.0 < v0 <= 700.0  # bonds at 700 m/s, not at 300 (test_bonding_workflow)
+    assert saved["critical"]["energy_tolerance-x0.5"]["Cu-OFHC on Cu-OFHC"] == {"v_cr": v0, "d": 0.0, "open_low": False}
+    assert saved["max_d_vcr"] == 0.0 and saved["units"]["v_cr"] == "m/s"
+    assert "Critical velocity v_cr [m/s] from interface bonding" in printed and "v_cr 0.0%" in printed
+    assert list((out / "base" / "critical").glob("v*"))  # the 300-700 bracket is wider than 200: bisected
+    assert main(["report", str(out / "base")]) == 0
+    page = (out / "base" / "report.html").read_text()
+    assert "<h2>Numerical sensitivity</h2>" in page and "energy_tolerance-x0.5" in page
+
+
+def test_critical_sensitivity_needs_bonding(tmp_path, capsys):
+    assert main(["sensitivity", "seed-2d", "--critical", "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    assert "bonding.enabled" in capsys.readouterr().err and not (tmp_path / "o").exists()
