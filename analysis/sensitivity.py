@@ -73,9 +73,10 @@ def add_critical(result: dict, v_cr: dict) -> dict:
     target): m/s}, slowest speed run [m/s])}. Per variant and pair "critical" holds v_cr, its
     relative change against the base run and whether its bracket is open low (the slowest speed
     already bonds, so v_cr is at most that); a missing or NaN v_cr (no speed bonds, or the window
-    closes again above it) counts as out of tolerance, as does an open-low change."""
+    closes again above it) counts as out of tolerance, as does an open-low one, and every variant
+    does when the base run's own v_cr is open low or none (there is nothing to compare with)."""
     base = result["base"]
-    ref, _ = v_cr[base]
+    ref, ref_slowest = v_cr[base]
     out, worst = {}, 0.0
     for name, (found, slowest) in v_cr.items():
         entry = {}
@@ -85,8 +86,9 @@ def add_critical(result: dict, v_cr: dict) -> dict:
             open_low = math.isfinite(v) and v <= slowest
             d = v / v0 - 1.0 if math.isfinite(v) and math.isfinite(v0) and v0 else math.nan
             entry[key] = {"v_cr": v, "d": d, "open_low": open_low}
+            ref_open = not math.isfinite(v0) or v0 <= ref_slowest
             if name != base:
-                worst = max(worst, abs(d) if math.isfinite(d) and not open_low else math.inf)
+                worst = max(worst, abs(d) if math.isfinite(d) and not (open_low or ref_open) else math.inf)
         out[name] = entry
     result["critical"] = out
     result["max_d_vcr"] = worst

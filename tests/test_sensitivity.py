@@ -79,6 +79,9 @@ def test_critical_changes_count_open_low_and_lost_critical_velocities_as_out_of_
     assert hg["max_d_vcr"] == math.inf and not hg["within_tolerance"]
     lost = add_critical(dict(base), {"base": ({pair: 581.2}, 450.0), "t-x2": ({pair: math.nan}, 450.0)})
     assert lost["max_d_vcr"] == math.inf and not lost["within_tolerance"]
+    # a base whose own bracket is open low leaves nothing to compare with
+    open_base = add_critical(dict(base), {"base": ({pair: 450.0}, 450.0), "a-x2": ({pair: 468.8}, 450.0)})
+    assert open_base["max_d_vcr"] == math.inf and not open_base["within_tolerance"]
     text = sensitivity_table(dict(hg, variants={}))
     assert "hg-x0.5" in text and "at most 450" in text and "506.2 (-6.9%)" in text
 
