@@ -15,7 +15,7 @@ from pathlib import Path
 from coldspray.workflow import engines
 from coldspray.workflow.store import case_key
 
-from . import damage_cutoff, plots, review, seed_figures, windows
+from . import damage_cutoff, plots, review, seed_figures, sensitivity, windows
 from .critical import find_window, schmidt_critical_velocity
 from .energy import AGGREGATES, INTERNAL, channel_sum, energy_balance_error, hourglass_ratio, numerical_share
 from .particles import REBOUND_FRACTION, case_outcome
@@ -226,47 +226,21 @@ those that would have failed (D + withheld damage &ge; 1) without it (last dump 
 <ul>{items}</ul>"""
 
 
-def _num(x) -> str:
-    return "-" if x is None else f"{x:.0f}"
-
-
 def _sensitivity_section(folder: Path) -> str:
     """The numerical sensitivity (`coldspray sensitivity`, issue 12 item 3) when this folder is
     one: its sensitivity.json, or its parent's when this is that run's `base`."""
-    import json
-    import math
     path = folder / "sensitivity.json"
     if not path.is_file() and folder.name == "base":
         path = folder.parent / "sensitivity.json"
     if not path.is_file():
         return ""
-    data = json.loads(path.read_text())
-
-    def pct(x):
-        return "-" if x is None else f"{x:+.1%}"
-    rows = []
-    for name, e in data["variants"].items():
-        w = e.get("window")
-        edges = ("no window" if w is None or w.get("flat") else
-                 f"{'<=' if w['open_low'] else ''}{_num(w['lower'])} to {'>=' if w['open_high'] else ''}{_num(w['upper'])}")
-        d_r = [abs(x) if x is not None else math.inf for x in e["dR"].values()]
-        crit = "; ".join(f"{pair}: {'none' if c['v_cr'] is None else ('at most ' if c['open_low'] else '') + format(c['v_cr'], 'g')}"
-                         + ("" if name == data["base"] else f" ({pct(c['d'])})")
-                         for pair, c in (data.get("critical") or {}).get(name, {}).items())
-        rows.append([name, edges, "" if name == data["base"] else f"{pct(e.get('d_lower'))}, {pct(e.get('d_upper'))}",
-                     "" if name == data["base"] else ("-" if not d_r else f"{max(d_r):.1%}"), crit or "-"])
-    worst = [f"R {data['max_dR']:.1%}" if data.get("max_dR") is not None else "R: a variant did not finish",
-             f"window edges {data['max_d_edge']:.1%}"]
-    if "critical" in data:
-        worst.append("v_cr " + ("out of range (none, or open low)" if data.get("max_d_vcr") is None
-                                else f"{data['max_d_vcr']:.1%}"))
-    verdict = "within" if data["within_tolerance"] else "OUTSIDE"
+    result = sensitivity.read(path)
     return f"""<h2>Numerical sensitivity</h2>
 <p>The study run with each numerical parameter scaled (`coldspray sensitivity`, {_e(path)}). A result
-that moves with the time step, the viscosity or the hourglass control is numerical. Largest change:
-{_e(', '.join(worst))}: {verdict} the {data['tolerance']:.0%} target.</p>
-{_table(["variant", "window [m/s]", "edge change (lower, upper)", "largest |change of R|",
-         "critical velocity v_cr [m/s] (change)"], rows)}"""
+that moves with the time step, the viscosity or the hourglass control is numerical.
+{_e(sensitivity.verdict(result))}</p>
+{_table(["variant", "window [m/s] (edge change)", "largest |change of R|",
+         "critical velocity v_cr [m/s] (change)"], sensitivity.variant_rows(result))}"""
 
 
 def _schmidt_section(res, window) -> str:

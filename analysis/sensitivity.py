@@ -96,26 +96,61 @@ def add_critical(result: dict, v_cr: dict) -> dict:
     return result
 
 
-def _critical_lines(result: dict) -> list[str]:
-    lines = ["", "Critical velocity v_cr [m/s] from interface bonding per variant (change against the base run):"]
-    for name, entry in result["critical"].items():
-        cells = []
-        for pair, e in entry.items():
-            v, d = e["v_cr"], e["d"]
-            if not math.isfinite(v):
-                text = "none"
-            else:
-                text = f"{'at most ' if e['open_low'] else ''}{v:g}"
-            if name != result["base"]:
-                text += f" ({d:+.1%})" if math.isfinite(d) else " (-)"
-            cells.append(f"{pair}: {text}")
-        lines.append(f"  {name:<26} " + "; ".join(cells))
-    lines.append(f"Largest change of v_cr: {_vcr_change(result['max_d_vcr'])}.")
-    return lines
+def _change(x: float) -> str:
+    return f"{x:+.1%}" if math.isfinite(x) else "-"
 
 
-def _vcr_change(x: float) -> str:
-    return f"{x:.1%}" if math.isfinite(x) else "unbounded (a variant's v_cr is open low or none)"
+NO_VCR = "unbounded (a variant's v_cr is open low or none)"
+NO_R = "unbounded (a variant did not finish)"
+
+
+def _largest(x: float, why: str) -> str:
+    return f"{x:.1%}" if math.isfinite(x) else why
+
+
+def window_text(entry: dict, is_base: bool) -> str:
+    """One variant's window [m/s], with its edges' change against the base run."""
+    w = entry["window"]
+    if w is None:
+        return "fewer than 3 finished velocities"
+    if w["flat"]:
+        return "flat (no window)"
+    text = (f"{'<=' if w['open_low'] else ''}{w['lower']:.0f} to "
+            f"{'>=' if w['open_high'] else ''}{w['upper']:.0f}")
+    if "d_lower" in entry and not is_base:
+        text += f"  (edges {_change(entry['d_lower'])}, {_change(entry['d_upper'])})"
+    return text
+
+
+def critical_text(pairs: dict, is_base: bool) -> str:
+    """One variant's v_cr [m/s] per pair ("at most" when open low, "none" when lost), with the change."""
+    cells = []
+    for pair, e in pairs.items():
+        v = e["v_cr"]
+        text = "none" if not math.isfinite(v) else f"{'at most ' if e['open_low'] else ''}{v:g}"
+        if not is_base:
+            text += f" ({_change(e['d'])})"
+        cells.append(f"{pair}: {text}")
+    return "; ".join(cells)
+
+
+def verdict(result: dict) -> str:
+    """The closing sentence: the largest changes and the verdict against the target."""
+    vcr = f", v_cr {_largest(result['max_d_vcr'], NO_VCR)}" if "critical" in result else ""
+    word = "within" if result["within_tolerance"] else "OUTSIDE"
+    return (f"Largest change: R {_largest(result['max_dR'], NO_R)}, window edges {result['max_d_edge']:.1%}"
+            f"{vcr}: {word} the {result['tolerance']:.0%} target.")
+
+
+def variant_rows(result: dict) -> list[list[str]]:
+    """Per variant: name, window, largest |change of R|, v_cr (the report's table)."""
+    rows = []
+    for name, e in result["variants"].items():
+        base = name == result["base"]
+        d_r = [abs(x) if math.isfinite(x) else math.inf for x in e["dR"].values()]
+        rows.append([name, window_text(e, base), "" if base else _largest(max(d_r, default=math.inf), NO_R),
+                     critical_text(result["critical"][name], base) if "critical" in result else "-"])
+    return rows
 
 
 def sensitivity_table(result: dict) -> str:
@@ -136,24 +171,23 @@ def sensitivity_table(result: dict) -> str:
     lines.append("")
     lines.append("Window [m/s] per variant:")
     for n, e in variants.items():
-        w = e["window"]
-        if w is None:
-            text = "fewer than 3 finished velocities"
-        elif w["flat"]:
-            text = "flat (no window)"
-        else:
-            text = (f"{'<=' if w['open_low'] else ''}{w['lower']:.0f} to "
-                    f"{'>=' if w['open_high'] else ''}{w['upper']:.0f}")
-            if "d_lower" in e and n != result["base"]:
-                text += f"  (edges {e['d_lower']:+.1%}, {e['d_upper']:+.1%})"
-        lines.append(f"  {n:<26} {text}")
+        lines.append(f"  {n:<26} {window_text(e, n == result['base'])}")
     if "critical" in result:
-        lines += _critical_lines(result)
-    verdict = "within" if result["within_tolerance"] else "OUTSIDE"
-    vcr = f", v_cr {_vcr_change(result['max_d_vcr'])}" if "critical" in result else ""
-    lines.append(f"Largest change: R {result['max_dR']:.1%}, window edges {result['max_d_edge']:.1%}{vcr}: "
-                 f"{verdict} the {result['tolerance']:.0%} target.")
+        lines += ["", "Critical velocity v_cr [m/s] from interface bonding per variant (change against the base run):"]
+        lines += [f"  {n:<26} {critical_text(pairs, n == result['base'])}" for n, pairs in result["critical"].items()]
+        lines.append(f"Largest change of v_cr: {_largest(result['max_d_vcr'], NO_VCR)}.")
+    lines.append(verdict(result))
     return "\n".join(lines)
+
+
+def read(path: Path) -> dict:
+    """A sensitivity.json written by write(), with its numeric nulls back as NaN (a variant's
+    "window" stays None when it has none; velocity keys stay text)."""
+    def loose(x, key=None):
+        if isinstance(x, dict):
+            return {k: loose(v, k) for k, v in x.items()}
+        return math.nan if x is None and key != "window" else x
+    return loose(json.loads(Path(path).read_text()))
 
 
 def write(result: dict, path: Path) -> Path:
