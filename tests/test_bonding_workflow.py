@@ -39,6 +39,19 @@ def test_bonding_is_off_by_default_and_keeps_the_digest():
 
 
 
+def test_strain_measure_reaches_the_deck_and_particle_keeps_the_digest():
+    bond = parse_study(CU + BOND, source="cu.toml")
+    particle = parse_study(CU + BOND + 'strain_measure = "particle"\n', source="cu.toml")
+    kernel = parse_study(CU + BOND + 'strain_measure = "kernel"\n', source="cu.toml")
+    assert particle.digest() == bond.digest() != kernel.digest()
+    style = [ln for ln in build_deck(kernel, 500).render().splitlines() if "coldspray/contact mu" in ln]
+    assert style and style[0].rstrip().endswith("bondmeasure kernel")
+    assert "bondmeasure" not in build_deck(particle, 500).render()
+    with pytest.raises(StudyError) as e:
+        parse_study(CU + BOND + 'strain_measure = "mean"\n', source="cu.toml")
+    assert "bonding.strain_measure" in str(e.value) and "'particle', 'kernel'" in str(e.value)
+
+
 def test_a_changed_library_bond_value_changes_a_bonding_digest_only(monkeypatch):
     """A bonding study that leaves strength and fracture energy unset takes them from
     lammps_inputs/bonding.toml, so its digest holds the resolved values: a folder or an outcome

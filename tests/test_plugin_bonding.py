@@ -210,3 +210,49 @@ def test_bond_slots_are_in_the_state_only_when_a_type_pair_bonds(tmp_path):
     assert nmax == unbonded.extract_global("nmax")
     saved = _rank_memory(bonded, tmp_path / "bonded.log") - _rank_memory(unbonded, tmp_path / "plain.log")
     assert saved == pytest.approx(38 * 8 * nmax / 2**20, abs=0.01)  # printed to 4 digits
+
+
+def _strained_blocks(bm, eb, rows):
+    """The bond-pull deck with the plastic strain of the `rows` rows of each block next to the
+    interface set to 1 in the fix's state (elastic blocks keep it), then set up again: the setup
+    force call forms the bonds. Returns lammps, positions [m], strains, types."""
+    from lammps import LMP_STYLE_ATOM, LMP_TYPE_ARRAY
+    lmp = start(eb=eb, bm=bm)
+    n = lmp.get_natoms()
+    x = lmp.numpy.extract_atom("x")[:n, :2].copy()
+    typ = lmp.numpy.extract_atom("type")[:n].copy()
+    ep = np.where(np.abs(x[:, 1]) < rows * 1.0e-6, 1.0, 0.0)
+    lmp.numpy.extract_fix("integ", LMP_STYLE_ATOM, LMP_TYPE_ARRAY)[:n, 7] = ep  # ST_EP
+    lmp.command("run 0 post no")
+    return lmp, x, ep, typ
+
+
+def _wendland_average(x, ep, typ, h):
+    """Shepard average with the 2D Wendland C2 kernel of support h over each particle's body
+    (equal volumes), computed here independently of the plugin."""
+    r = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=2)
+    q = r / h
+    w = np.where(q < 1.0, (1.0 - q) ** 4 * (1.0 + 4.0 * q), 0.0) * (typ[:, None] == typ[None, :])
+    return w @ ep / w.sum(axis=1)
+
+
+def test_kernel_strain_measure_reads_the_averaged_field():
+    # uniform strain: the average is the strain itself, so both measures bond at 0.98, neither at 1.02
+    for bm in ("particle", "kernel"):
+        assert ts.var(_strained_blocks(bm, 0.98, rows=5)[0], "bonds") == 10.0
+        assert ts.var(_strained_blocks(bm, 1.02, rows=5)[0], "bonds") == 0.0
+    # strain 1 in the interface row only: its particles' own strain is 1, their kernel average
+    # (support 2.01 spacings) about 0.85, bracketed from an independent computation
+    lmp, x, ep, typ = _strained_blocks("kernel", 0.0, rows=1)
+    iface = np.abs(x[:, 1]) < 1.0e-6
+    bar = _wendland_average(x, ep, typ, 2.01e-6)[iface]
+    assert 0.8 < bar.min() <= bar.max() < 0.9
+    lo, hi = 0.99 * bar.min(), 1.01 * bar.max()
+    assert ts.var(_strained_blocks("kernel", lo, rows=1)[0], "bonds") == 10.0
+    assert ts.var(_strained_blocks("kernel", hi, rows=1)[0], "bonds") == 0.0
+    assert ts.var(_strained_blocks("particle", hi, rows=1)[0], "bonds") == 10.0
+
+
+def test_bondmeasure_keyword_is_checked():
+    with pytest.raises(Exception, match="bondmeasure must be particle or kernel"):
+        start(bm="mean")

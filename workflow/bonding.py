@@ -6,6 +6,7 @@
     strain_threshold = 1.0     # plastic strain both interface particles need to bond
     strength = 300e6           # [Pa] optional: bond tensile strength for every pair
     fracture_energy = 3.58     # [J/m^2] optional: bond fracture energy for every pair
+    strain_measure = "particle"  # or "kernel": the strain the threshold is compared with
 
 Without `strength` a pair takes the ultimate tensile strength of its softer material, without
 `fracture_energy` the smaller fracture energy of its two materials (the ideal work of
@@ -30,6 +31,7 @@ class Bonding:
     strain_threshold: float | None = None  # None: lammps_inputs/bonding.toml default
     strength: float | None = None  # Pa; None: UTS of the softer material of each pair
     fracture_energy: float | None = None  # J/m^2; None: the smaller of the pair's bonding.toml values
+    strain_measure: str = "particle"  # "kernel": kernel average over the particle's body partners
 
 
 BONDING_FIELDS = {
@@ -41,6 +43,9 @@ BONDING_FIELDS = {
     "fracture_energy": Field("float", default=None, low=0.0, high=1.0e6, low_open=True, unit="J/m^2",
                              help="bond fracture energy (area under the traction-separation law); "
                                   "default: the smaller of the two materials' values"),
+    "strain_measure": Field("str", default="particle", choices=("particle", "kernel"),
+                            help="plastic strain the threshold reads: each interface particle's own, "
+                                 "or its kernel average over its body partners (about two spacings)"),
 }
 
 

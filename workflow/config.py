@@ -146,6 +146,8 @@ class Study:
             # the values the deck's pair_coeff lines get, most from lammps_inputs/bonding.toml when
             # the study leaves them unset: a changed library makes the folders and tables stale
             payload["bonding"]["pairs"] = self._bond_pairs()
+            if payload["bonding"].get("strain_measure") == "particle":
+                payload["bonding"].pop("strain_measure")  # the criterion the cases before it had
         payload["materials"] = {n: m.si_values() for n, m in sorted(self.materials.items())}
         return json.loads(json.dumps(payload, sort_keys=True, default=str))
 

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 // pair_style coldspray/contact [mu <default 0.3>] [kfac <default 1.0>] [law penalty|hertz]
 //                              [tangential spring|rate] [ktratio <default 0.8>] [shearlimit none|flow]
+//                              [bondmeasure particle|kernel]
 // pair_coeff I J E <modulus> [mu <v>] [kfac <v>] [bond_strain <eps_b> bond_strength <sigma_c> bond_energy <G_c>]
 //
 // Acts only between particles of different molecule IDs. Normal force: linear penalty
@@ -43,6 +44,10 @@
 // criterion holds again). ALLBE (secant elastic energy of the bonds) and ALLBD (fracture work
 // dissipated, D(u_max) = area under the envelope minus the secant triangle, G_c A_c at full
 // separation) are booked half to each particle.
+// bondmeasure: the plastic strain the criterion reads. particle (default): each particle's own;
+// kernel: its kernel average over the particle's body partners in pair coldspray/tlsph
+// (PairColdsprayTLSPH::kernel_strain), the strain field over about two spacings rather than the
+// one-particle layer that the hourglass control acts on.
 
 #include "pair_coldspray_contact.h"
 
@@ -73,7 +78,7 @@ using namespace coldspray;
 PairColdsprayContact::PairColdsprayContact(LAMMPS *lmp) :
     Pair(lmp), Ec(nullptr), mu(nullptr), kfac(nullptr), mu_default(0.3), kfac_default(1.0),
     maxrad(0.0), dtcfl(std::numeric_limits<double>::max()), hertz(0), spring(1), ktratio(0.8),
-    shearlimit(0), tlsph(nullptr), fix_history(nullptr), fixint(nullptr),
+    shearlimit(0), bond_kernel(0), tlsph(nullptr), fix_history(nullptr), fixint(nullptr),
     bstrain(nullptr), bstrength(nullptr), benergy(nullptr), bondany(0), nmax_bond(0),
     bond_ep(nullptr), bond_free(nullptr), tau_flow(nullptr), nformed(0), nbroken(0), noverflow(0), overflow_warned(0)
 {
@@ -161,9 +166,13 @@ void PairColdsprayContact::settings(int narg, char **arg)
       if (strcmp(arg[iarg + 1], "none") == 0) shearlimit = 0;
       else if (strcmp(arg[iarg + 1], "flow") == 0) shearlimit = 1;
       else error->all(FLERR, "pair_style coldspray/contact: shearlimit must be none or flow, got {}", arg[iarg + 1]);
+    } else if (strcmp(arg[iarg], "bondmeasure") == 0) {
+      if (strcmp(arg[iarg + 1], "particle") == 0) bond_kernel = 0;
+      else if (strcmp(arg[iarg + 1], "kernel") == 0) bond_kernel = 1;
+      else error->all(FLERR, "pair_style coldspray/contact: bondmeasure must be particle or kernel, got {}", arg[iarg + 1]);
     } else
       error->all(FLERR, "pair_style coldspray/contact: unknown keyword {}; use mu, kfac, law, tangential, "
-                 "ktratio or shearlimit", arg[iarg]);
+                 "ktratio, shearlimit or bondmeasure", arg[iarg]);
   }
 }
 
@@ -222,6 +231,9 @@ void PairColdsprayContact::init_style()
   if (shearlimit && (!tlsph || !fixint))
     error->all(FLERR, "pair_style coldspray/contact shearlimit flow needs pair coldspray/tlsph and fix "
                "coldspray/integrate (the particles' flow stress); use shearlimit none");
+  if (bond_kernel && !tlsph)
+    error->all(FLERR, "pair_style coldspray/contact bondmeasure kernel needs pair coldspray/tlsph (its body "
+               "partners); use bondmeasure particle");
   if (hertz && domain->dimension != 3)
     error->all(FLERR, "pair_style coldspray/contact law hertz is 3D only; use the default penalty law in 2D");
   bondany = 0;    // set again by init_one
@@ -459,8 +471,10 @@ void PairColdsprayContact::contact_snapshot(double **state)
   // the shear limit's column only when it is on (a bonding run without it has the memory it had)
   if (shearlimit && !tau_flow) memory->create(tau_flow, nmax_bond, "coldspray/contact:tau_flow");
   const int *type = atom->type;
+  // kernel measure: owned particles here, ghosts by the forward comm below
+  if (bondany && bond_kernel) tlsph->kernel_strain(bond_ep);
   for (int i = 0; i < atom->nlocal; i++) {
-    bond_ep[i] = bondany ? state[i][ST_EP] : 0.0;
+    if (!bond_kernel || !bondany) bond_ep[i] = bondany ? state[i][ST_EP] : 0.0;
     bond_free[i] = bondany ? NBOND_SLOTS - state[i][ST_NBOND] : 0.0;
     // von Mises: yield in pure shear at sigma_flow / sqrt(3)
     if (shearlimit) tau_flow[i] = tlsph->flow_stress(type[i], state[i]) / sqrt(3.0);

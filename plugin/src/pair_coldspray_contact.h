@@ -39,6 +39,7 @@ class PairColdsprayContact : public Pair {
   // particle's current JC flow stress / sqrt(3) (von Mises shear yield), A_c the penalty law's
   // area; 0 (`shearlimit none`, default): Coulomb only
   int shearlimit;
+  int bond_kernel;    // 1 (`bondmeasure kernel`): the bonding criterion reads kernel-averaged plastic strain
   class PairColdsprayTLSPH *tlsph;
   // per-pair history of the spring law, HIST values per neighbour entry: the tangential elastic
   // displacement of i relative to j [m] (3) and the spring energy booked for it [J]

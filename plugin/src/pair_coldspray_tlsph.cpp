@@ -1716,3 +1716,41 @@ void *PairColdsprayTLSPH::extract(const char *name, int &dim)
   }
   return nullptr;
 }
+
+// Kernel average of the plastic strain (bondmeasure kernel of coldspray/contact): with the
+// reference kernel W_ij of the stress pass and the particle itself at W(0),
+//   epbar_i = sum_j V_j W_ij ep_j / sum_j V_j W_ij   (j over i and its body partners).
+// A particle's own strain at 8 per diameter is a one-particle layer at the interface, set by the
+// particle-scale modes the hourglass control acts on (docs/numerics.md, "The critical velocity's
+// sensitivity on the numerics"); the average reads the field over the kernel support (about two
+// spacings) instead. Partners with a failed particle (damage 1) are left out, as in conduction.
+// Ghost strains are current: the stress pass forwarded them after the constitutive update.
+void PairColdsprayTLSPH::kernel_strain(double *out) const
+{
+  const int nlocal = atom->nlocal;
+  const int dim = domain->dimension;
+  const double *ep = atom->eff_plastic_strain, *vfrac = atom->vfrac, *damage = atom->damage,
+               *radius = atom->radius;
+  std::vector<double> num(nlocal, 0.0), den(nlocal, 0.0);
+  const int inum = (int) rowlist.size();
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = rowlist[ii];
+    double w0, dw0;
+    wendland(0.0, 2.0 * radius[i], dim, w0, dw0);
+    num[i] += vfrac[i] * w0 * ep[i];
+    den[i] += vfrac[i] * w0;
+    if (damage[i] >= 1.0) continue;
+    for (int kp = pstart[ii]; kp < pstart[ii + 1]; kp++) {
+      const Partner &P = partners[kp];
+      const int j = P.j;
+      if (damage[j] >= 1.0) continue;
+      num[i] += vfrac[j] * P.w * ep[j];
+      den[i] += vfrac[j] * P.w;
+      if (j < nlocal) {    // a pair of two owned particles is stored once
+        num[j] += vfrac[i] * P.w * ep[i];
+        den[j] += vfrac[i] * P.w;
+      }
+    }
+  }
+  for (int i = 0; i < nlocal; i++) out[i] = den[i] > 0.0 ? num[i] / den[i] : ep[i];
+}
