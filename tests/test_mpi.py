@@ -56,23 +56,3 @@ def test_partitions_run_every_case_like_a_serial_sweep(tmp_path):
         np.testing.assert_array_equal(a.energy["total"]["ETOTAL"], b.energy["total"]["ETOTAL"])
     assert not (tmp_path / "parts" / "tmp.lammps.variable").exists()
 
-
-def test_kernel_bonding_measure_is_the_same_on_two_ranks(tmp_path):
-    """[bonding] strain_measure = "kernel" averages over body partners, some of them ghosts of
-    the other rank (the 2-rank split runs through the disc): 2D Cu disc on Cu at 700 m/s, 12 ns,
-    with bonds forming: bonds held and bond fracture work as on one rank."""
-    from conftest import disc_study_text
-    text = disc_study_text("cu-kernel-2d", "Cu-OFHC", "Cu-OFHC", "[700.0]", "12e-9",
-                           rest="[contact]\nfriction = 0.3\n[numerics]\nparticles_per_diameter = 8\n"
-                                "chunk_steps = 20\nframes = 1\n[bonding]\nenabled = true\n"
-                                "strain_threshold = 0.4\nstrain_measure = \"kernel\"\n")
-    study = parse_study(text, source="k.toml")
-    one = run_study(study, tmp_path / "np1", progress=False)[0]
-    two = run_study(study, tmp_path / "np2", progress=False, np=2)[0]
-    assert two.status == "ok", two.cause
-    import coldspray
-    o1, o2 = (coldspray.open_results(tmp_path / d).bond_outcome(700.0)[0] for d in ("np1", "np2"))
-    assert o1.bonds > 0  # the criterion acted
-    assert (o2.bonds, o2.state) == (o1.bonds, o1.state)
-    a, b = one.energy["total"]["ALLBD"][-1], two.energy["total"]["ALLBD"][-1]
-    assert b == pytest.approx(a, rel=1e-6, abs=1e-12)

@@ -256,3 +256,15 @@ def test_kernel_strain_measure_reads_the_averaged_field():
 def test_bondmeasure_keyword_is_checked():
     with pytest.raises(Exception, match="bondmeasure must be particle or kernel"):
         start(bm="mean")
+
+
+def test_kernel_measure_two_ranks_match_one_rank():
+    """bondmeasure kernel on plugin/examples/disc-impact-2d.lammps (Ti disc at 500 m/s, plastic,
+    bond_strain 0.1): the ranks split at x = 0, through the disc and its contact, so averages there
+    take partners that are ghosts. Measured: 12 bonds, ETOTAL equal to all 15 printed digits;
+    leaving the ghost partners out of the average moves ETOTAL by 1e-5 relative."""
+    args = dict(v0=500, nsteps=1500, eb=0.1, bm="kernel", py=1)
+    one = ts.run_deck_mpi("disc-impact-2d.lammps", 1, dict(args, px=1), ["bonds", "etot"])
+    two = ts.run_deck_mpi("disc-impact-2d.lammps", 2, dict(args, px=2), ["bonds", "etot"])
+    assert one[0] > 0 and two[0] == one[0]
+    assert two[1] == pytest.approx(one[1], rel=1e-9)
