@@ -50,6 +50,14 @@ def test_strain_measure_reaches_the_deck_and_particle_keeps_the_digest():
     with pytest.raises(StudyError) as e:
         parse_study(CU + BOND + 'strain_measure = "mean"\n', source="cu.toml")
     assert "bonding.strain_measure" in str(e.value) and "'particle', 'kernel'" in str(e.value)
+    two = parse_study(CU + BOND + 'strain_measure = "kernel"\nkernel_passes = 2\n', source="cu.toml")
+    assert two.digest() != kernel.digest()
+    assert "bondmeasure kernel bondpasses 2" in build_deck(two, 500).render()
+    one = parse_study(CU + BOND + 'strain_measure = "kernel"\nkernel_passes = 1\n', source="cu.toml")
+    assert one.digest() == kernel.digest() and "bondpasses" not in build_deck(one, 500).render()
+    with pytest.raises(StudyError) as e:
+        parse_study(CU + BOND + 'kernel_passes = 3\n', source="cu.toml")
+    assert "bonding.kernel_passes" in str(e.value) and 'strain_measure = "kernel"' in str(e.value)
 
 
 def test_a_changed_library_bond_value_changes_a_bonding_digest_only(monkeypatch):

@@ -212,12 +212,12 @@ def test_bond_slots_are_in_the_state_only_when_a_type_pair_bonds(tmp_path):
     assert saved == pytest.approx(38 * 8 * nmax / 2**20, abs=0.01)  # printed to 4 digits
 
 
-def _strained_blocks(bm, eb, rows):
+def _strained_blocks(bm, eb, rows, bp=1):
     """The bond-pull deck with the plastic strain of the `rows` rows of each block next to the
     interface set to 1 in the fix's state (elastic blocks keep it), then set up again: the setup
     force call forms the bonds. Returns lammps, positions [m], strains, types."""
     from lammps import LMP_STYLE_ATOM, LMP_TYPE_ARRAY
-    lmp = start(eb=eb, bm=bm)
+    lmp = start(eb=eb, bm=bm, bp=bp)
     n = lmp.get_natoms()
     x = lmp.numpy.extract_atom("x")[:n, :2].copy()
     typ = lmp.numpy.extract_atom("type")[:n].copy()
@@ -227,13 +227,15 @@ def _strained_blocks(bm, eb, rows):
     return lmp, x, ep, typ
 
 
-def _wendland_average(x, ep, typ, h):
+def _wendland_average(x, ep, typ, h, passes=1):
     """Shepard average with the 2D Wendland C2 kernel of support h over each particle's body
-    (equal volumes), computed here independently of the plugin."""
+    (equal volumes), applied `passes` times, computed here independently of the plugin."""
     r = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=2)
     q = r / h
     w = np.where(q < 1.0, (1.0 - q) ** 4 * (1.0 + 4.0 * q), 0.0) * (typ[:, None] == typ[None, :])
-    return w @ ep / w.sum(axis=1)
+    for _ in range(passes):
+        ep = w @ ep / w.sum(axis=1)
+    return ep
 
 
 def test_kernel_strain_measure_reads_the_averaged_field():
@@ -251,19 +253,30 @@ def test_kernel_strain_measure_reads_the_averaged_field():
     assert ts.var(_strained_blocks("kernel", lo, rows=1)[0], "bonds") == 10.0
     assert ts.var(_strained_blocks("kernel", hi, rows=1)[0], "bonds") == 0.0
     assert ts.var(_strained_blocks("particle", hi, rows=1)[0], "bonds") == 10.0
+    # two passes (bondpasses 2): a wider average, lower again at the interface row
+    bar2 = _wendland_average(x, ep, typ, 2.01e-6, passes=2)[iface]
+    assert bar2.max() < bar.min()
+    lo2, hi2 = 0.99 * bar2.min(), 1.01 * bar2.max()
+    assert ts.var(_strained_blocks("kernel", lo2, rows=1, bp=2)[0], "bonds") == 10.0
+    assert ts.var(_strained_blocks("kernel", hi2, rows=1, bp=2)[0], "bonds") == 0.0
+    assert ts.var(_strained_blocks("kernel", hi2, rows=1)[0], "bonds") == 10.0  # one pass: above it
 
 
-def test_bondmeasure_keyword_is_checked():
+def test_bondmeasure_keywords_are_checked():
     with pytest.raises(Exception, match="bondmeasure must be particle or kernel"):
         start(bm="mean")
+    with pytest.raises(Exception, match="bondpasses must be 1-100"):
+        start(bm="kernel", bp=0)
 
 
-def test_kernel_measure_two_ranks_match_one_rank():
+@pytest.mark.parametrize("passes", [1, 2])
+def test_kernel_measure_two_ranks_match_one_rank(passes):
     """bondmeasure kernel on plugin/examples/disc-impact-2d.lammps (Ti disc at 500 m/s, plastic,
     bond_strain 0.1): the ranks split at x = 0, through the disc and its contact, so averages there
     take partners that are ghosts. Measured: 12 bonds, ETOTAL equal to all 15 printed digits;
-    leaving the ghost partners out of the average moves ETOTAL by 1e-5 relative."""
-    args = dict(v0=500, nsteps=1500, eb=0.1, bm="kernel", py=1)
+    leaving the ghost partners out of the average moves ETOTAL by 1e-5 relative. Two passes: the
+    second reads the first's averages of the ghosts, forwarded between them."""
+    args = dict(v0=500, nsteps=1500, eb=0.1 if passes == 1 else 0.08, bm="kernel", bp=passes, py=1)
     one = ts.run_deck_mpi("disc-impact-2d.lammps", 1, dict(args, px=1), ["bonds", "etot"])
     two = ts.run_deck_mpi("disc-impact-2d.lammps", 2, dict(args, px=2), ["bonds", "etot"])
     assert one[0] > 0 and two[0] == one[0]

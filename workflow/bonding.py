@@ -7,6 +7,7 @@
     strength = 300e6           # [Pa] optional: bond tensile strength for every pair
     fracture_energy = 3.58     # [J/m^2] optional: bond fracture energy for every pair
     strain_measure = "particle"  # or "kernel": the strain the threshold is compared with
+    kernel_passes = 1          # "kernel": times the average is applied (a wider filter)
 
 Without `strength` a pair takes the ultimate tensile strength of its softer material, without
 `fracture_energy` the smaller fracture energy of its two materials (the ideal work of
@@ -32,6 +33,7 @@ class Bonding:
     strength: float | None = None  # Pa; None: UTS of the softer material of each pair
     fracture_energy: float | None = None  # J/m^2; None: the smaller of the pair's bonding.toml values
     strain_measure: str = "particle"  # "kernel": kernel average over the particle's body partners
+    kernel_passes: int = 1  # "kernel": the average applied this many times (width ~ sqrt(n) kernels)
 
 
 BONDING_FIELDS = {
@@ -46,6 +48,10 @@ BONDING_FIELDS = {
     "strain_measure": Field("str", default="particle", choices=("particle", "kernel"),
                             help="plastic strain the threshold reads: each interface particle's own, "
                                  "or its kernel average over its body partners (about two spacings)"),
+    "kernel_passes": Field("int", default=1, low=1, high=100,
+                           help="strain_measure \"kernel\": times the average is applied; n passes "
+                                "average over about sqrt(n) kernel widths, so n in proportion to the "
+                                "square of particles_per_diameter keeps the physical width"),
 }
 
 
@@ -57,7 +63,12 @@ def bonding_data() -> dict:
 
 def parse_bonding(r: Reader, table) -> Bonding:
     """The [bonding] table; an engine without bonding refuses enabled = true (Engine.refusals)."""
-    return Bonding(**r.table(table, "bonding", BONDING_FIELDS))
+    b = Bonding(**r.table(table, "bonding", BONDING_FIELDS))
+    if b.kernel_passes > 1 and b.strain_measure != "kernel":
+        raise r.error("bonding.kernel_passes", f"is {b.kernel_passes}, but it only applies to "
+                      f'strain_measure = "kernel" (the study has "{b.strain_measure}"); set '
+                      'strain_measure = "kernel" or leave kernel_passes at 1')
+    return b
 
 
 def check_materials(r: Reader, b: Bonding, names) -> None:

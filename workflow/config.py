@@ -148,6 +148,8 @@ class Study:
             payload["bonding"]["pairs"] = self._bond_pairs()
             if payload["bonding"].get("strain_measure") == "particle":
                 payload["bonding"].pop("strain_measure")  # the criterion the cases before it had
+            if payload["bonding"].get("kernel_passes") == 1:
+                payload["bonding"].pop("kernel_passes")  # one pass: the kernel measure as it came
         payload["materials"] = {n: m.si_values() for n, m in sorted(self.materials.items())}
         return json.loads(json.dumps(payload, sort_keys=True, default=str))
 

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 // pair_style coldspray/contact [mu <default 0.3>] [kfac <default 1.0>] [law penalty|hertz]
 //                              [tangential spring|rate] [ktratio <default 0.8>] [shearlimit none|flow]
-//                              [bondmeasure particle|kernel]
+//                              [bondmeasure particle|kernel] [bondpasses <n, default 1>]
 // pair_coeff I J E <modulus> [mu <v>] [kfac <v>] [bond_strain <eps_b> bond_strength <sigma_c> bond_energy <G_c>]
 //
 // Acts only between particles of different molecule IDs. Normal force: linear penalty
@@ -47,7 +47,9 @@
 // bondmeasure: the plastic strain the criterion reads. particle (default): each particle's own;
 // kernel: its kernel average over the particle's body partners in pair coldspray/tlsph
 // (PairColdsprayTLSPH::kernel_strain), the strain field over about two spacings rather than the
-// one-particle layer that the hourglass control acts on.
+// one-particle layer that the hourglass control acts on. bondpasses n: the kernel average applied n
+// times (a wider filter, about sqrt(n) x the kernel's width; n proportional to the square of the
+// resolution keeps its physical width).
 
 #include "pair_coldspray_contact.h"
 
@@ -68,9 +70,11 @@
 #include "neighbor.h"
 #include "update.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <vector>
 
 using namespace LAMMPS_NS;
 using namespace coldspray;
@@ -78,7 +82,7 @@ using namespace coldspray;
 PairColdsprayContact::PairColdsprayContact(LAMMPS *lmp) :
     Pair(lmp), Ec(nullptr), mu(nullptr), kfac(nullptr), mu_default(0.3), kfac_default(1.0),
     maxrad(0.0), dtcfl(std::numeric_limits<double>::max()), hertz(0), spring(1), ktratio(0.8),
-    shearlimit(0), bond_kernel(0), tlsph(nullptr), fix_history(nullptr), fixint(nullptr),
+    shearlimit(0), bond_kernel(0), bond_passes(1), tlsph(nullptr), fix_history(nullptr), fixint(nullptr),
     bstrain(nullptr), bstrength(nullptr), benergy(nullptr), bondany(0), nmax_bond(0),
     bond_ep(nullptr), bond_free(nullptr), tau_flow(nullptr), nformed(0), nbroken(0), noverflow(0), overflow_warned(0)
 {
@@ -170,9 +174,13 @@ void PairColdsprayContact::settings(int narg, char **arg)
       if (strcmp(arg[iarg + 1], "particle") == 0) bond_kernel = 0;
       else if (strcmp(arg[iarg + 1], "kernel") == 0) bond_kernel = 1;
       else error->all(FLERR, "pair_style coldspray/contact: bondmeasure must be particle or kernel, got {}", arg[iarg + 1]);
+    } else if (strcmp(arg[iarg], "bondpasses") == 0) {
+      bond_passes = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      if (bond_passes < 1 || bond_passes > 100)
+        error->all(FLERR, "pair_style coldspray/contact: bondpasses must be 1-100, got {}", arg[iarg + 1]);
     } else
       error->all(FLERR, "pair_style coldspray/contact: unknown keyword {}; use mu, kfac, law, tangential, "
-                 "ktratio, shearlimit or bondmeasure", arg[iarg]);
+                 "ktratio, shearlimit, bondmeasure or bondpasses", arg[iarg]);
   }
 }
 
@@ -471,13 +479,25 @@ void PairColdsprayContact::contact_snapshot(double **state)
   // the shear limit's column only when it is on (a bonding run without it has the memory it had)
   if (shearlimit && !tau_flow) memory->create(tau_flow, nmax_bond, "coldspray/contact:tau_flow");
   const int *type = atom->type;
-  // kernel measure: owned particles here, ghosts by the forward comm below
-  if (bondany && bond_kernel) tlsph->kernel_strain(bond_ep);
-  for (int i = 0; i < atom->nlocal; i++) {
-    if (!bond_kernel || !bondany) bond_ep[i] = bondany ? state[i][ST_EP] : 0.0;
+  const int nlocal = atom->nlocal;
+  for (int i = 0; i < nlocal; i++) {
+    bond_ep[i] = bondany ? state[i][ST_EP] : 0.0;
     bond_free[i] = bondany ? NBOND_SLOTS - state[i][ST_NBOND] : 0.0;
     // von Mises: yield in pure shear at sigma_flow / sqrt(3)
     if (shearlimit) tau_flow[i] = tlsph->flow_stress(type[i], state[i]) / sqrt(3.0);
+  }
+  if (bondany && bond_kernel) {
+    // kernel measure, owned particles: the first pass reads the strains the stress pass forwarded
+    // to the ghosts, each further pass the previous pass's averages (forwarded here), so n passes
+    // widen the average to about sqrt(n) x the kernel's own width
+    std::vector<double> avg(nlocal);
+    tlsph->kernel_average(atom->eff_plastic_strain, avg.data());
+    std::copy(avg.begin(), avg.end(), bond_ep);
+    for (int pass = 1; pass < bond_passes; pass++) {
+      comm->forward_comm(this);
+      tlsph->kernel_average(bond_ep, avg.data());
+      std::copy(avg.begin(), avg.end(), bond_ep);
+    }
   }
   comm->forward_comm(this);
 }

@@ -40,6 +40,7 @@ class PairColdsprayContact : public Pair {
   // area; 0 (`shearlimit none`, default): Coulomb only
   int shearlimit;
   int bond_kernel;    // 1 (`bondmeasure kernel`): the bonding criterion reads kernel-averaged plastic strain
+  int bond_passes;    // `bondpasses`: times the kernel average is applied (1: once)
   class PairColdsprayTLSPH *tlsph;
   // per-pair history of the spring law, HIST values per neighbour entry: the tangential elastic
   // displacement of i relative to j [m] (3) and the spring energy booked for it [J]

@@ -1724,12 +1724,13 @@ void *PairColdsprayTLSPH::extract(const char *name, int &dim)
 // particle-scale modes the hourglass control acts on (docs/numerics.md, "The critical velocity's
 // sensitivity on the numerics"); the average reads the field over the kernel support (about two
 // spacings) instead. Partners with a failed particle (damage 1) are left out, as in conduction.
-// Ghost strains are current: the stress pass forwarded them after the constitutive update.
-void PairColdsprayTLSPH::kernel_strain(double *out) const
+// The caller gives ghost values: the stress pass forwards the plastic strain after the
+// constitutive update; a second pass takes the first pass's averages, forwarded by the caller.
+void PairColdsprayTLSPH::kernel_average(const double *ep, double *out) const
 {
   const int nlocal = atom->nlocal;
   const int dim = domain->dimension;
-  const double *ep = atom->eff_plastic_strain, *vfrac = atom->vfrac, *damage = atom->damage,
+  const double *vfrac = atom->vfrac, *damage = atom->damage,
                *radius = atom->radius;
   std::vector<double> num(nlocal, 0.0), den(nlocal, 0.0);
   const int inum = (int) rowlist.size();

@@ -95,11 +95,11 @@ class PairColdsprayTLSPH : public Pair {
     const double T = st[coldspray::ST_TEMP] < 0.0 ? M.T0 : st[coldspray::ST_TEMP];
     return coldspray::jc_flow_stress(jp, st[coldspray::ST_EP], st[coldspray::ST_EPDOT], T);
   }
-  // Kernel (Shepard) average of the equivalent plastic strain of each owned particle of this
-  // style over itself and its body partners [1]: the SPH estimate
-  // of the strain field at the particle, for the bonding criterion of coldspray/contact (`bondmeasure
-  // kernel`). Valid after this style's compute in the step (partners and ghost strains current).
-  void kernel_strain(double *out) const;
+  // Kernel (Shepard) average of a per-particle field `in` (owned and ghost values) of each owned
+  // particle of this style over itself and its body partners, into out (owned): the SPH estimate
+  // of the field at the particle, for the bonding criterion of coldspray/contact (`bondmeasure
+  // kernel`: the plastic strain). Valid after this style's compute in the step (partners current).
+  void kernel_average(const double *in, double *out) const;
   double friction_heat_capacity(int itype) const
   {
     return (friction_heat && itype < (int) mat.size() && mat[itype].set) ? mat[itype].cp : 0.0;

@@ -166,7 +166,9 @@ class ColdsprayEngine(Engine):
                 f"tangential {c.study.contact.tangential} ktratio {c.study.contact.tangential_stiffness:.10g}"
                 + ("" if c.study.contact.shear_limit == "none" else f" shearlimit {c.study.contact.shear_limit}")
                 + (f" bondmeasure {c.study.bonding.strain_measure}"
-                   if c.bonding and c.study.bonding.strain_measure != "particle" else "")]
+                   if c.bonding and c.study.bonding.strain_measure != "particle" else "")
+                + (f" bondpasses {c.study.bonding.kernel_passes}"
+                   if c.bonding and c.study.bonding.kernel_passes > 1 else "")]
         for i, name in enumerate(c.body_materials, start=1):
             g = group_id(name)
             pair += [f"pair_coeff      {i} {i} coldspray/tlsph rho0 ${{rho_{g}}} E ${{E_{g}}} nu ${{nu_{g}}} "
