@@ -55,4 +55,3 @@ def test_partitions_run_every_case_like_a_serial_sweep(tmp_path):
         assert b.status == "ok", b.cause
         np.testing.assert_array_equal(a.energy["total"]["ETOTAL"], b.energy["total"]["ETOTAL"])
     assert not (tmp_path / "parts" / "tmp.lammps.variable").exists()
-

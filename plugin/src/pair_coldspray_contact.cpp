@@ -46,7 +46,7 @@
 // separation) are booked half to each particle.
 // bondmeasure: the plastic strain the criterion reads. particle (default): each particle's own;
 // kernel: its kernel average over the particle's body partners in pair coldspray/tlsph
-// (PairColdsprayTLSPH::kernel_strain), the strain field over about two spacings rather than the
+// (PairColdsprayTLSPH::kernel_average), the strain field over about two spacings rather than the
 // one-particle layer that the hourglass control acts on. bondpasses n: the kernel average applied n
 // times (a wider filter, about sqrt(n) x the kernel's width; n proportional to the square of the
 // resolution keeps its physical width).
