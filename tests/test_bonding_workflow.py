@@ -46,6 +46,7 @@ def test_strain_measure_reaches_the_deck_and_particle_keeps_the_digest():
     assert particle.digest() == bond.digest() != kernel.digest()
     style = [ln for ln in build_deck(kernel, 500).render().splitlines() if "coldspray/contact mu" in ln]
     assert style and style[0].rstrip().endswith("bondmeasure kernel")
+    assert "bondmeasure kernel: the plastic strain compared with bond_strain" in build_deck(kernel, 500).render()
     assert "bondmeasure" not in build_deck(particle, 500).render()
     with pytest.raises(StudyError) as e:
         parse_study(CU + BOND + 'strain_measure = "mean"\n', source="cu.toml")
@@ -54,7 +55,8 @@ def test_strain_measure_reaches_the_deck_and_particle_keeps_the_digest():
     assert two.digest() != kernel.digest()
     assert "bondmeasure kernel bondpasses 2" in build_deck(two, 500).render()
     one = parse_study(CU + BOND + 'strain_measure = "kernel"\nkernel_passes = 1\n', source="cu.toml")
-    assert one.digest() == kernel.digest() and "bondpasses" not in build_deck(one, 500).render()
+    assert one.digest() == kernel.digest()
+    assert not [ln for ln in build_deck(one, 500).render().splitlines() if "bondpasses " in ln and "#" not in ln]
     with pytest.raises(StudyError) as e:
         parse_study(CU + BOND + 'kernel_passes = 3\n', source="cu.toml")
     assert "bonding.kernel_passes" in str(e.value) and 'strain_measure = "kernel"' in str(e.value)

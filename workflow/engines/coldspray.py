@@ -67,6 +67,9 @@ _BOND_NOTE = (
     ">= bond_strain (fresh metal: oxide broken up by interface stretching); a bonded pair carries a\n"
     "bilinear cohesive law (bond_strength sigma_c [Pa], bond_energy G_c [J/m^2]) on its opening\n"
     "beyond touching; ALLBE its elastic energy, ALLBD its fracture work (lammps_inputs/bonding.toml).")
+_KERNEL_NOTE = (
+    "\nbondmeasure kernel: the plastic strain compared with bond_strain is each particle's kernel\n"
+    "average over its body partners, applied bondpasses times (plugin/README.md, \"Which strain\").")
 
 
 class ColdsprayEngine(Engine):
@@ -186,7 +189,8 @@ class ColdsprayEngine(Engine):
         return Section("interactions", tuple(pair), note=(
             "coldspray/tlsph inside each body; coldspray/contact between bodies: penalty contact as\n"
             f"stiff as the softer body (x {c.study.contact.stiffness:g}) with Coulomb friction mu."
-            + (_HEAT_NOTE if num.heat_conduction else "") + (_BOND_NOTE if c.bonding else "")))
+            + (_HEAT_NOTE if num.heat_conduction else "") + (_BOND_NOTE if c.bonding else "")
+            + (_KERNEL_NOTE if c.bonding and c.study.bonding.strain_measure == "kernel" else "")))
 
     def integration(self, c: DeckContext) -> Section:
         rows = ["fix             integ all coldspray/integrate safety ${sf}    # its scalar is the elapsed time [s]"]
