@@ -149,32 +149,31 @@ void PairColdsprayContact::allocate()
 
 void PairColdsprayContact::settings(int narg, char **arg)
 {
+  // a keyword with two values: 0 for the first, 1 for the second
+  auto either = [&](int iarg, const char *a, const char *b) {
+    if (strcmp(arg[iarg + 1], a) == 0) return 0;
+    if (strcmp(arg[iarg + 1], b) != 0)
+      error->all(FLERR, "pair_style coldspray/contact: {} must be {} or {}, got {}", arg[iarg], a, b, arg[iarg + 1]);
+    return 1;
+  };
   for (int iarg = 0; iarg < narg; iarg += 2) {
     if (iarg + 1 >= narg) error->all(FLERR, "pair_style coldspray/contact: keyword {} needs a value", arg[iarg]);
     if (strcmp(arg[iarg], "mu") == 0) mu_default = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
     else if (strcmp(arg[iarg], "kfac") == 0)
       kfac_default = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
-    else if (strcmp(arg[iarg], "law") == 0) {
-      if (strcmp(arg[iarg + 1], "penalty") == 0) hertz = 0;
-      else if (strcmp(arg[iarg + 1], "hertz") == 0) hertz = 1;
-      else error->all(FLERR, "pair_style coldspray/contact: law must be penalty or hertz");
-    } else if (strcmp(arg[iarg], "tangential") == 0) {
-      if (strcmp(arg[iarg + 1], "spring") == 0) spring = 1;
-      else if (strcmp(arg[iarg + 1], "rate") == 0) spring = 0;
-      else error->all(FLERR, "pair_style coldspray/contact: tangential must be spring or rate, got {}", arg[iarg + 1]);
-    } else if (strcmp(arg[iarg], "ktratio") == 0) {
+    else if (strcmp(arg[iarg], "law") == 0)
+      hertz = either(iarg, "penalty", "hertz");
+    else if (strcmp(arg[iarg], "tangential") == 0)
+      spring = 1 - either(iarg, "spring", "rate");
+    else if (strcmp(arg[iarg], "ktratio") == 0) {
       ktratio = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
       if (!(ktratio > 0.0))
         error->all(FLERR, "pair_style coldspray/contact: ktratio must be > 0, got {}", ktratio);
-    } else if (strcmp(arg[iarg], "shearlimit") == 0) {
-      if (strcmp(arg[iarg + 1], "none") == 0) shearlimit = 0;
-      else if (strcmp(arg[iarg + 1], "flow") == 0) shearlimit = 1;
-      else error->all(FLERR, "pair_style coldspray/contact: shearlimit must be none or flow, got {}", arg[iarg + 1]);
-    } else if (strcmp(arg[iarg], "bondmeasure") == 0) {
-      if (strcmp(arg[iarg + 1], "particle") == 0) bond_kernel = 0;
-      else if (strcmp(arg[iarg + 1], "kernel") == 0) bond_kernel = 1;
-      else error->all(FLERR, "pair_style coldspray/contact: bondmeasure must be particle or kernel, got {}", arg[iarg + 1]);
-    } else if (strcmp(arg[iarg], "bondpasses") == 0) {
+    } else if (strcmp(arg[iarg], "shearlimit") == 0)
+      shearlimit = either(iarg, "none", "flow");
+    else if (strcmp(arg[iarg], "bondmeasure") == 0)
+      bond_kernel = either(iarg, "particle", "kernel");
+    else if (strcmp(arg[iarg], "bondpasses") == 0) {
       bond_passes = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
       if (bond_passes < 1 || bond_passes > 100)
         error->all(FLERR, "pair_style coldspray/contact: bondpasses must be 1-100, got {}", arg[iarg + 1]);
