@@ -133,7 +133,9 @@ def pair_row(particle: str, target: str, studies, size_law: dict, restitution_la
         ver_ratio = v_er / vcr
         ver_source = (f"simulated: {_label(ref)}: v_er {v_er:g} m/s (speeds eroding: "
                       f"{', '.join(f'{v:g}' for v in eroding)}), ratio to v_cr {vcr:g} m/s"
-                      + (" (a lower bound of v_cr)" if open_high else ""))
+                      + (" (a lower bound of v_cr)" if open_high else "")
+                      + (f"; v_er is at most {v_er:g} m/s: the slowest speed run already erodes"
+                         if v_er == recs[0].velocity else ""))
     else:
         ver_ratio = 0.0
         ver_source = f"simulated: no erosion up to {top:g} m/s ({_label(ref)})"

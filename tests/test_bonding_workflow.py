@@ -25,7 +25,7 @@ CU = disc_study_text("cu-bond-2d", "Cu-OFHC", "Cu-OFHC", "[300.0, 700.0]", "12e-
                      rest="[contact]\nfriction = 0.3\n[numerics]\nparticles_per_diameter = 8\n"
                           "chunk_steps = 20\nframes = 1\n")
 # strong bonds (they hold once formed), so the outcome is decided by the strain criterion alone
-BOND = "\n[bonding]\nenabled = true\nstrain_threshold = 0.5\nstrength = 2e9\nfracture_energy = 1000.0\n"
+BOND = "\n[bonding]\nenabled = true\nstrain_threshold = 0.9\nstrength = 2e9\nfracture_energy = 1000.0\n"
 
 
 def test_bonding_is_off_by_default_and_keeps_the_digest():
@@ -69,7 +69,8 @@ def test_kernel_width_sets_the_passes_from_the_spacing_so_a_resolution_change_ke
     import coldspray
     from coldspray.api import with_bonding, with_numerics
     from coldspray.workflow.bonding import PASS_WIDTH, kernel_passes
-    base = with_bonding(coldspray.load_study("cu-cu-12um-bond"), strain_measure="kernel", kernel_width=1.11e-6)
+    base = with_bonding(coldspray.load_study("cu-cu-12um-bond"), strain_measure="kernel", kernel_passes=1,
+                        kernel_width=1.11e-6)
     got = {}
     for ppd in (8, 10, 12, 16):
         s = with_numerics(base, particles_per_diameter=ppd)
@@ -319,7 +320,8 @@ def test_critical_needs_bonding():
 @pytest.mark.skipif(plugin_dir() is None, reason="coldspray plugin not installed")
 def test_a_real_impact_bonds_above_and_rebounds_below(tmp_path, capsys):
     """Cu on Cu, 2D, 8 per diameter, 12 ns: at 300 m/s the interface plastic strain stays below
-    0.5 (no bond), at 700 m/s it passes it and the bonds hold; `coldspray critical` then bisects
+    0.9 (no bond; 0.61 at the end time with the tangent hourglass control, 1.38 at 700 m/s), at
+    700 m/s it passes it and the bonds hold; `coldspray critical` then bisects
     the bracket to 50 m/s with real runs, and a second call computes nothing new."""
     path = tmp_path / "cu.toml"
     path.write_text(CU + BOND)

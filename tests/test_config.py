@@ -107,16 +107,27 @@ def test_digest_names_the_configuration():
     assert a.digest() == b.digest() != c.digest()
 
 
-@pytest.mark.parametrize("key, default, other", [("hourglass_damage", "product", "failed"),
-                                                 ("hourglass_stiffness", "elastic", "tangent")])
-def test_later_hourglass_keys_at_their_default_keep_the_digest(key, default, other):
-    """A key at its default computes what the engine did before the key existed, so the digest
-    (folders, the shipped outcome table) stays; another value is another set-up."""
-    base = parse_study(SEED)
-    same = parse_study(SEED.replace("[numerics]\n", f'[numerics]\n{key} = "{default}"\n'))
-    new = parse_study(SEED.replace("[numerics]\n", f'[numerics]\n{key} = "{other}"\n'))
+@pytest.mark.parametrize("key, before, other", [("hourglass_damage", "product", "failed"),
+                                                ("hourglass_stiffness", "elastic", "tangent")])
+def test_later_hourglass_keys_at_their_value_of_before_keep_the_digest(key, before, other):
+    """A key at the value every case had before it existed computes what the engine did then, so
+    that set-up is the one without the key; another value is another set-up, a changed default
+    included: the "tangent" default (2026-12-25) must not share a digest with the "elastic" cases."""
+    def with_key(value):
+        return parse_study(SEED.replace("[numerics]\n", f'[numerics]\n{key} = "{value}"\n'))
+    old, new = with_key(before), with_key(other)
     assert getattr(new.numerics, key) == other
-    assert base.digest() == same.digest() != new.digest()
+    assert key not in old.setup()["numerics"] and new.setup()["numerics"][key] == other
+    assert old.digest() != new.digest()
+    # the study without the key computes with today's default, and has that set-up
+    default = getattr(parse_study(SEED).numerics, key)
+    assert parse_study(SEED).digest() == with_key(default).digest()
+    # a folder of before refused for a run of the other value names what it was computed with
+    from coldspray.workflow.sweep import setup_differences
+    assert setup_differences(old.setup(), new.setup()) == [
+        f"numerics.{key}: '{before}' in the folder (no key: its value then), '{other}' in this run"]
+    assert setup_differences(new.setup(), old.setup()) == [
+        f"numerics.{key}: '{other}' in the folder, '{before}' in this run (no key: its value then)"]
 
 
 def test_friction_law_option_reaches_the_deck_and_rate_keeps_the_old_digest():

@@ -6,16 +6,17 @@ from conftest import load_bench
 
 import coldspray
 
-TANGENT_KERNEL = ["hourglass_stiffness=tangent", "hourglass_viscous=0.5", "strain_measure=kernel",
-                  "bonding.kernel_passes=5"]
+# the elastic control of before, and the particle's own strain at 12 per diameter
+ELASTIC_PARTICLE = ["hourglass_stiffness=elastic", "hourglass_viscous=1", "strain_measure=particle",
+                    "bonding.kernel_passes=1"]
 
 
 def test_set_changes_exactly_the_named_lines_and_names_a_folder_of_its_own():
     bench = load_bench("critical_velocity")
     base = coldspray.load_study("cu-cu-12um-bond")
-    s = bench.study_for("cu-cu-12um-bond", 1.2, 12, TANGENT_KERNEL, [525.0, 562.5])
-    assert (s.bonding.strain_measure, s.bonding.kernel_passes, s.bonding.strain_threshold) == ("kernel", 5, 1.2)
-    assert (s.numerics.hourglass_stiffness, s.numerics.hourglass_viscous) == ("tangent", 0.5)
+    s = bench.study_for("cu-cu-12um-bond", 1.16, 12, ELASTIC_PARTICLE, [525.0, 562.5])
+    assert (s.bonding.strain_measure, s.bonding.kernel_passes, s.bonding.strain_threshold) == ("particle", 1, 1.16)
+    assert (s.numerics.hourglass_stiffness, s.numerics.hourglass_viscous) == ("elastic", 1.0)
     assert s.numerics.particles_per_diameter == 12 and s.velocities == (525.0, 562.5)
     assert s.name.startswith("cu-cu-12um-bond-set") and s.name != base.name
     a, b = s.setup(), base.setup()

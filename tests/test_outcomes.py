@@ -74,8 +74,10 @@ def test_shipped_spec_generates_one_bonding_study_per_pair():
         assert big.substrate.width == pytest.approx(60e-6) and big.particles[0].diameter == 20e-6
         s = osp.impact_study(spec, pair, 10e-6)
         assert s.layout == "single" and s.dimension == 3 and s.bonding.enabled
-        # the threshold and friction law the Cu/Cu calibration study ships, not retuned per pair
-        assert s.bonding.strain_threshold == cal.bonding.strain_threshold == 1.16
+        # the criterion and friction law the Cu/Cu calibration study ships, not retuned per pair
+        assert s.bonding.strain_threshold == cal.bonding.strain_threshold == 1.2
+        assert (s.bonding.strain_measure, s.bonding.kernel_passes) == (cal.bonding.strain_measure,
+                                                                       cal.bonding.kernel_passes) == ("kernel", 2)
         assert s.contact.tangential == cal.contact.tangential
         assert s.particles[0].material == pair.particle and s.substrate.material == pair.target
         assert s.particles[0].diameter == 10e-6 and s.numerics.particles_per_diameter == 8
@@ -97,6 +99,19 @@ def test_shipped_spec_generates_one_bonding_study_per_pair():
         assert b["substrate"][key] == (value if isinstance(value, str) else pytest.approx(value, rel=1e-12))
 
 
+def test_spec_kernel_strain_reaches_every_generated_study():
+    text = CHEAP.replace("strain_threshold = 0.5\n", 'strain_threshold = 0.5\nstrain_measure = "kernel"\n'
+                         "kernel_passes = 3\n")
+    spec = osp.parse_spec(text, source="k.toml")
+    for pair in spec.pairs:
+        s = osp.impact_study(spec, pair, pair.diameters[0])
+        assert (s.bonding.strain_measure, s.bonding.kernel_passes) == ("kernel", 3)
+    plain = osp.parse_spec(CHEAP, source="p.toml")
+    s = osp.impact_study(plain, plain.pairs[0], plain.pairs[0].diameters[0])
+    assert (s.bonding.strain_measure, s.bonding.kernel_passes) == ("particle", 1)
+    assert "strain_measure" not in osp.study_text(plain, plain.pairs[0], plain.pairs[0].diameters[0])
+
+
 @pytest.mark.parametrize("change, field, words", [
     (("velocities = [300, 700]", "velocities = [5, 700]"), "pair[0].velocities[0]", ["5 m/s", ">= 10"]),
     (("dimension = 2", "dimension = 4"), "impact.dimension", ["4", "<= 3"]),
@@ -108,6 +123,10 @@ def test_shipped_spec_generates_one_bonding_study_per_pair():
      ["end_time", "end_time_per_um", "not both"]),
     (('target = "Al"', 'target = "Alu"'), "pair[0]", ["generates is refused", "substrate.material",
                                                        "unknown material 'Alu'"]),
+    (("strain_threshold = 0.5\n", "strain_threshold = 0.5\nkernel_passes = 3\n"), "bonding.kernel_passes",
+     ["3 needs strain_measure", '"kernel"', "only 1"]),
+    (("strain_threshold = 0.5\n", 'strain_threshold = 0.5\nstrain_measure = "mean"\n'),
+     "bonding.strain_measure", ["'mean'", "particle", "kernel"]),
 ])
 def test_bad_spec_names_file_field_value_and_what_is_allowed(tmp_path, change, field, words):
     assert change[0] in CHEAP
@@ -156,6 +175,11 @@ def test_a_pair_that_never_bonds_says_so_and_never_bonds_in_the_dem():
     assert "no bond at any speed up to 1200 m/s" in row.vcr_source and "ABOVE" in row.vcr_source
     assert np.all(row.bond_probability(np.linspace(100, 3000, 30), 10e-6) == 0.0)
     assert row.ver_ratio == 0.0 and row.ver_source.startswith("simulated: no erosion up to 1200 m/s")
+    # every speed erodes: v_er is the slowest speed run, an upper bound, and its source says so
+    shatter = [(r[0], False, r[2], r[3], True) for r in recs]
+    low = pair_row("Ti", "Ti", [runs(shatter)], {"exponent": 0.0, "source": "project"}, RESTITUTION)
+    assert "v_er is at most 600 m/s: the slowest speed run already erodes" in low.ver_source
+    assert "at most" not in row.ver_source
     assert "left out): 1000 m/s" in row.restitution_source  # at rest with no bond: not a rebound
     assert "fitted over 3 rebounds" in row.restitution_source
     assert "no bonded case" in row.flattening_source and row.flattening == 1.8

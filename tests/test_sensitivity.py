@@ -112,7 +112,7 @@ def test_critical_sensitivity_of_a_parameter_outside_the_physics_is_zero(tmp_pat
     text = disc_study_text("cu-bond-2d", "Cu-OFHC", "Cu-OFHC", "[300.0, 700.0]", "12e-9",
                            rest="[contact]\nfriction = 0.3\n[numerics]\nparticles_per_diameter = 8\n"
                                 "chunk_steps = 20\nframes = 1\n") \
-        + "\n[bonding]\nenabled = true\nstrain_threshold = 0.5\nstrength = 2e9\nfracture_energy = 1000.0\n"
+        + "\n[bonding]\nenabled = true\nstrain_threshold = 0.9\nstrength = 2e9\nfracture_energy = 1000.0\n"
     (tmp_path / "cu.toml").write_text(text)
     out = tmp_path / "sens"
     assert main(["sensitivity", str(tmp_path / "cu.toml"), "--vary", "energy_tolerance", "--factors", "0.5",

@@ -106,14 +106,14 @@ def test_peak_table_of_the_law_itself_has_no_deviation_and_its_exponent():
 
 def test_set_reaches_the_checks_studies_into_folders_of_their_own():
     # `--set` changes the study each check runs (validated as in a file) and names a folder of
-    # its own, so a tangent-control run never resumes into the defaults' results
+    # its own, so a run with the elastic control of before never resumes into the defaults' results
     bench = _bench()
-    sets = ["hourglass_stiffness=tangent", "hourglass_viscous=0.5", "stiffness=0.3"]
+    sets = ["hourglass_stiffness=elastic", "hourglass_viscous=1", "stiffness=0.3"]
     s = bench._study("cu-cu-3d", 0, velocities=[605.0], diameter=16.5e-6, sets=sets)
-    assert (s.numerics.hourglass_stiffness, s.numerics.hourglass_viscous, s.contact.stiffness) == ("tangent", 0.5, 0.3)
+    assert (s.numerics.hourglass_stiffness, s.numerics.hourglass_viscous, s.contact.stiffness) == ("elastic", 1.0, 0.3)
     assert s.particles[0].diameter == pytest.approx(16.5e-6)
     plain = bench._study("cu-cu-3d", 0, velocities=[605.0], diameter=16.5e-6)
-    assert plain.numerics.hourglass_stiffness != "tangent" and s.name != plain.name
+    assert plain.numerics.hourglass_stiffness == "tangent" and s.name != plain.name
     assert bench._study("cu-cu-3d", 0, sets=sets).name == bench._study("cu-cu-3d", 0, sets=sets).name
     with pytest.raises(SystemExit, match=r"--set hourglas=1: 'hourglas' is not a key of \[numerics\]"):
         bench._study("cu-cu-3d", 0, sets=["hourglas=1"])

@@ -79,14 +79,18 @@ class Numerics:
     bulk_linear: float = 0.06  # linear bulk-viscosity coefficient b1 (Abaqus/Explicit default)
     bulk_quadratic: float = 1.2  # quadratic bulk-viscosity coefficient b2 (Abaqus/Explicit default)
     hourglass_plastic: str = "dissipative"  # plastic pairs: "dissipative", "capped" (old) or "elastic"
-    hourglass_viscous: float = 1.0  # coefficient of the dissipative viscous hourglass control, x rho c
+    hourglass_viscous: float = 0.5  # coefficient of the dissipative viscous hourglass control, x rho c
     hourglass_flow: float = 0.0  # plastic pairs' hourglass traction saturates at it x the flow stress (0 = off)
     hourglass_frame: str = "reference"  # plastic pairs' rate error: "reference" (Fdot X - v) or "current" (L x - v)
     hourglass_damage: str = "product"  # pair's damage factor of the hourglass control: "product", "max" or "failed"
-    hourglass_stiffness: str = "elastic"  # plastic pairs' damping on rho c ("elastic") or on sqrt(rho G_ep) ("tangent")
+    hourglass_stiffness: str = "tangent"  # plastic pairs' damping on rho c ("elastic") or on sqrt(rho G_ep) ("tangent")
     viscous_heating: bool = False  # artificial-viscosity work heats the particles
     friction_heating: bool = True  # friction work heats the two particles in contact, half each
     heat_conduction: bool = False  # Fourier conduction inside each body (materials' thermal_conductivity)
+
+
+# numerics keys added after cases existed, with the value those cases computed with
+LEGACY_NUMERICS = {"hourglass_damage": "product", "hourglass_stiffness": "elastic"}
 
 
 @dataclass(frozen=True)
@@ -127,11 +131,12 @@ class Study:
         # does (also not in the digest): measured on a 2D Ti case at 15 ns, end-state channels
         # moved by <= 4e-6 relative, the current contact energy ALLCE by 6e-5 (checkpoint.py)
         payload["numerics"].pop("checkpoint_every", None)
-        # keys added later: at their defaults a case computes what it did before they existed
-        # (bit-identical), so its digest, and the folders and outcome table keyed on it, stay
-        defaults = {f.name: f.default for f in dataclasses.fields(Numerics)}
-        for key in ("hourglass_damage", "hourglass_stiffness"):
-            if payload["numerics"].get(key) == defaults[key]:
+        # keys added later: at the value every case had before they existed it computes what it
+        # did then (bit-identical), so its digest, and the folders keyed on it, stay. The value
+        # of then, not today's default: "tangent" became the default later and must not share
+        # a digest with the "elastic" cases of before
+        for key, before in LEGACY_NUMERICS.items():
+            if payload["numerics"].get(key) == before:
                 payload["numerics"].pop(key)
         if payload["contact"].get("tangential") == "rate":
             # the friction law the engine had before the spring law existed: the same numbers, so
@@ -306,7 +311,7 @@ NUMERICS_FIELDS = {
     "bulk_quadratic": Field("float", default=1.2, low=0.0, high=10.0, help="b2, coldspray engine"),
     "hourglass_plastic": Field("str", default="dissipative", choices=("dissipative", "capped", "elastic"),
                                help="hourglass control of plastic pairs, coldspray engine"),
-    "hourglass_viscous": Field("float", default=1.0, low=0.0, high=100.0,
+    "hourglass_viscous": Field("float", default=0.5, low=0.0, high=100.0,
                                help="dissipative viscous hourglass coefficient, coldspray engine"),
     "hourglass_flow": Field("float", default=0.0, low=0.0, high=100.0,
                             help="bound of the dissipative hourglass traction, x the pair's von Mises "
@@ -320,7 +325,7 @@ NUMERICS_FIELDS = {
                               help="damage factor of a pair's hourglass control: (1 - D_i)(1 - D_j), "
                               "1 - max(D_i, D_j), or 1 until an end fails (D = 1) as the stress; "
                               "coldspray engine"),
-    "hourglass_stiffness": Field("str", default="elastic", choices=("elastic", "tangent"),
+    "hourglass_stiffness": Field("str", default="tangent", choices=("elastic", "tangent"),
                                  help="dissipative hourglass damping of plastic pairs on the elastic wave "
                                  "speed, or scaled by sqrt(G_ep / G) of yielding particles (JC hardening "
                                  "slope); coldspray engine"),

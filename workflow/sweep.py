@@ -11,7 +11,7 @@ import os
 from pathlib import Path
 
 from coldspray.version import __version__
-from .config import Study
+from .config import LEGACY_NUMERICS, Study
 from .deck import build_deck
 from .engines import get_engine
 from .errors import StudyError
@@ -161,10 +161,13 @@ def setup_differences(old: dict, new: dict, prefix: str = "") -> list[str]:
     if isinstance(old, dict) and isinstance(new, dict):
         for key in sorted(set(old) | set(new)):
             name = f"{prefix}.{key}" if prefix else str(key)
+            legacy = LEGACY_NUMERICS.get(key) if prefix == "numerics" else None
             if key not in old:
-                out.append(f"{name}: absent in the folder, {_shown(new[key])} in this run")
+                was = f"{_shown(legacy)} in the folder (no key: its value then)" if legacy else "absent in the folder"
+                out.append(f"{name}: {was}, {_shown(new[key])} in this run")
             elif key not in new:
-                out.append(f"{name}: {_shown(old[key])} in the folder, absent in this run")
+                now = f"{_shown(legacy)} in this run (no key: its value then)" if legacy else "absent in this run"
+                out.append(f"{name}: {_shown(old[key])} in the folder, {now}")
             else:
                 out += setup_differences(old[key], new[key], name)
     elif isinstance(old, list) and isinstance(new, list) and len(old) == len(new):

@@ -146,7 +146,9 @@ class ColdsprayEngine(Engine):
                 "(viscosity volumetric)",
                 f"variable        bv2      equal {num.bulk_quadratic:.10g}    # bulk viscosity, quadratic",
                 f"variable        hgv      equal {num.hourglass_viscous:.10g}    # dissipative viscous "
-                "hourglass control of plastic pairs, x rho c"]
+                "hourglass control of plastic pairs, x rho c" + (" x sqrt(G_ep/G) where yielding "
+                                                                 "(hgstiffness tangent)"
+                                                                 if num.hourglass_stiffness == "tangent" else "")]
         if num.damage:
             rows.append(f"variable        dcut     equal {num.damage_cutoff:.10g}    # no JC damage "
                         "below this stress triaxiality")
