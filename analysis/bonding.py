@@ -173,11 +173,19 @@ def describe_critical(v: float, studied, bonded: dict | None = None) -> str:
     if math.isnan(v):
         return (f"above {max(studied):g} m/s: no studied speed bonds, so the bracket is open high; add a "
                 "faster speed to the study's `velocities` ([study] table) and run `coldspray critical` again")
+    # bonded speeds below a rebounding one under v: the particle also stays at a slower speed,
+    # so v depends on which speeds were run (a torn case between two held ones)
+    early = [s for s in held if s < v]
+    torn = sorted(s for s, b in (bonded or {}).items() if not b and early and early[0] < s < v)
+    also = (f" ({', '.join(f'{s:g}' for s in early)} m/s also stays bonded, but "
+            f"{', '.join(f'{s:g}' for s in torn)} m/s above it does not: bonding is not monotone in "
+            "speed here, and the value is the lowest speed from which every faster one run stays)"
+            if torn else "")
     if v <= min(studied):
         return (f"at most {v:g} m/s: the slowest studied speed already bonds, so the bracket is open low "
                 "(no rebounding speed below it); add a lower speed to the study's `velocities` ([study] "
                 "table) and run `coldspray critical` again")
-    return f"{v:g} m/s"
+    return f"{v:g} m/s{also}"
 
 
 def critical_velocities(by_velocity: dict) -> dict:

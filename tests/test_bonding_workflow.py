@@ -436,6 +436,12 @@ def test_an_open_bracket_says_which_field_to_extend():
     high = ab.describe_critical(math.nan, [300.0, 500.0])
     assert high.startswith("above 500 m/s") and "open high" in high and "`velocities`" in high
     assert ab.describe_critical(537.5, [300.0, 900.0]) == "537.5 m/s"
+    # a torn speed between two held ones (the Al-on-Al outcome runs: 900 B, 1000 -, 1050 B): said
+    bumpy = {700.0: False, 900.0: True, 1000.0: False, 1050.0: True, 1100.0: True}
+    assert ab.critical_bracket(bumpy) == (1000.0, 1050.0)
+    text = ab.describe_critical(1050.0, [700.0, 900.0, 1000.0, 1100.0], bumpy)
+    assert text.startswith("1050 m/s (900 m/s also stays bonded, but 1000 m/s above it does not")
+    assert ab.describe_critical(1050.0, [700.0, 1100.0], {700.0: False, 1050.0: True, 1100.0: True}) == "1050 m/s"
     # slower speeds bond, the fastest tears loose: not "no studied speed bonds"
     torn = ab.describe_critical(math.nan, [450.0, 750.0], {450.0: False, 543.75: True, 600.0: True, 750.0: False})
     assert torn.startswith("none: 543.75, 600 m/s stay bonded but the fastest speed run, 750 m/s, does not")
