@@ -114,7 +114,20 @@ def window_settled(r_mean: dict, rise: float = 0.5, tolerance: float = TOLERANCE
         return out
     out["shift"] = max(abs(wa["lower"] - wb["lower"]), abs(wa["upper"] - wb["upper"]))
     out["settled"] = out["shift"] <= tolerance
+    # an edge between two studied speeds is a linear interpolation of R across their gap: a
+    # verdict finer than that gap says the two resolutions agree, not where the edge is
+    out["brackets"] = {edge: edge_bracket(common, wb[edge]) for edge in ("lower", "upper")}
     return out
+
+
+def edge_bracket(velocities, edge: float) -> list | None:
+    """[v_below, v_above] [m/s]: the studied speeds an interpolated window edge lies between;
+    None where the edge is a studied speed or outside them (an open edge)."""
+    vs = sorted(velocities)
+    for lo, hi in zip(vs, vs[1:]):
+        if lo < edge < hi:
+            return [lo, hi]
+    return None
 
 
 def window_extrapolated(r_mean: dict, rise: float = 0.5) -> dict:
@@ -243,9 +256,15 @@ def settled_text(s: dict | None) -> list[str]:
                else "the window of one is flat on them")
         return [f"{head} no verdict on the window ({why}); run both at the same velocities (-v)."]
     wa, wb = s["windows"]
-    return [f"{head} lower edge {wa['lower']:.0f} -> {wb['lower']:.0f} m/s, upper edge {wa['upper']:.0f} -> "
-            f"{wb['upper']:.0f} m/s; moved by at most {s['shift']:.0f} m/s: "
-            f"{'settled' if s['settled'] else 'still moving'} (criterion {s['tolerance']:.0f} m/s)."]
+    lines = [f"{head} lower edge {wa['lower']:.0f} -> {wb['lower']:.0f} m/s, upper edge {wa['upper']:.0f} -> "
+             f"{wb['upper']:.0f} m/s; moved by at most {s['shift']:.0f} m/s: "
+             f"{'settled' if s['settled'] else 'still moving'} (criterion {s['tolerance']:.0f} m/s)."]
+    wide = {edge: b for edge, b in (s.get("brackets") or {}).items() if b and b[1] - b[0] > s["tolerance"]}
+    if wide:
+        where = "; ".join(f"the {edge} edge between {b[0]:g} and {b[1]:g} m/s" for edge, b in wide.items())
+        lines.append(f"  The verdict is on edges interpolated across a gap wider than the criterion ({where}): "
+                     f"add velocities inside the gap (-v) to place the edge to {s['tolerance']:.0f} m/s.")
+    return lines
 
 
 def convergence_table(folders: dict[int, Path], rise: float = 0.5) -> tuple[str, bool | None]:
@@ -257,7 +276,7 @@ def convergence_table(folders: dict[int, Path], rise: float = 0.5) -> tuple[str,
 
 
 UNITS = {"velocities": "m/s", "window": "m/s", "lower": "m/s", "upper": "m/s", "value": "m/s",
-         "window_seconds": "s", "shift": "m/s", "tolerance": "m/s",
+         "window_seconds": "s", "shift": "m/s", "tolerance": "m/s", "brackets": "m/s",
          "ALLVD_over_E0": "1", "ALLAE_over_E0": "1", "ALLAE_over_ALLIE": "1", "energy_balance_error": "1",
          "R_mean": "1", "order": "1 (exponent of the spacing h)", "ppds": "SPH particles per particle diameter"}
 

@@ -52,8 +52,20 @@ def test_settled_verdict_compares_windows_of_the_common_velocities():
     own = window_on(R15, R15)
     assert own["lower"] == pytest.approx(900.0 + (0.0150 - thr) / (0.0150 - 0.0070) * 100.0, rel=1e-12)
     assert abs(own["lower"] - lower) > TOLERANCE
-    (line,) = settled_text(s)
+    line, gap = settled_text(s)
     assert "on the velocities both finished (700, 900, 1100 m/s)" in line and ": settled" in line
+    # the edge lies between 900 and 1100 m/s, a 200 m/s gap: the verdict says it is that coarse
+    assert s["brackets"] == {"lower": [900.0, 1100.0], "upper": None}
+    assert "lower edge between 900 and 1100 m/s" in gap and "add velocities inside the gap (-v)" in gap
+
+
+def test_a_verdict_on_speeds_closer_than_the_criterion_has_no_sampling_note():
+    fine = {v: 0.0150 - (v - 900.0) / 200.0 * 0.0088 for v in (900.0, 920.0, 940.0, 960.0, 980.0, 1000.0)}
+    fine[1000.0] = 0.0062
+    s = window_settled({15: fine, 20: dict(fine)})
+    assert s["settled"] is True and s["brackets"]["lower"] is not None
+    assert s["brackets"]["lower"][1] - s["brackets"]["lower"][0] == pytest.approx(20.0)
+    assert len(settled_text(s)) == 1
 
 
 def test_no_verdict_with_fewer_than_three_common_velocities():
