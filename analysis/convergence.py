@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .critical import find_window
+from .critical import edge_bracket, find_window
 from .energy import energy_balance_error, hourglass_ratio
 from .recovery import DEFAULT_WINDOW, recovery_stats
 from .sources import load
@@ -118,16 +118,6 @@ def window_settled(r_mean: dict, rise: float = 0.5, tolerance: float = TOLERANCE
     # verdict finer than that gap says the two resolutions agree, not where the edge is
     out["brackets"] = {edge: edge_bracket(common, wb[edge]) for edge in ("lower", "upper")}
     return out
-
-
-def edge_bracket(velocities, edge: float) -> list | None:
-    """[v_below, v_above] [m/s]: the studied speeds an interpolated window edge lies between;
-    None where the edge is a studied speed or outside them (an open edge)."""
-    vs = sorted(velocities)
-    for lo, hi in zip(vs, vs[1:]):
-        if lo < edge < hi:
-            return [lo, hi]
-    return None
 
 
 def window_extrapolated(r_mean: dict, rise: float = 0.5) -> dict:

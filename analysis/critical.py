@@ -81,6 +81,16 @@ def find_window(velocities, r, rise: float = 0.5) -> Window:
                   tuple(notes))
 
 
+def edge_bracket(velocities, edge: float) -> list | None:
+    """[v_below, v_above] [m/s]: the studied speeds an interpolated window edge lies between;
+    None where the edge is a studied speed or outside them (an open edge)."""
+    vs = sorted(float(v) for v in velocities)
+    for lo, hi in zip(vs, vs[1:]):
+        if lo < edge < hi:
+            return [lo, hi]
+    return None
+
+
 def _cross(v0, r0, v1, r1, thr) -> float:
     """Velocity where the segment (v0, r0)-(v1, r1) crosses thr."""
     if r1 == r0:

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from coldspray.analysis import review
-from coldspray.analysis.critical import Window
+from coldspray.analysis.critical import Window, find_window
 from coldspray.analysis.report import build_report
 from coldspray.analysis.sources import load
 from coldspray.analysis.table import energy_table
@@ -164,6 +164,23 @@ def test_open_window_label_does_not_claim_an_upper_edge():
     assert review.window_label(closed) == "window 500-900 m/s"
     assert review.points_inside(closed, [300, 500, 700, 900, 1100]) == 3
     assert review.window_flags(closed, [300, 500, 700, 900, 1100]) == []
+
+
+def test_an_edge_interpolated_across_a_wide_gap_is_flagged():
+    # seed-2d's six speeds: R falls below 1.5 R_min between 900 and 1000 m/s (100 m/s apart)
+    v = [300, 500, 700, 900, 1000, 1100]
+    r = [0.0230, 0.0218, 0.0140, 0.0103, 0.0080, 0.0064]
+    w = find_window(v, r)
+    assert 900 < w.lower < 1000 and w.open_high
+    flags = review.window_flags(w, v)
+    (gap,) = [f for f in flags if "linear interpolation" in f]
+    assert f"lower edge ({w.lower:.0f} m/s)" in gap and "between the studied 900 and 1000 m/s" in gap
+    assert "100 m/s gap" in gap
+    # the open upper edge is not flagged as interpolated, and speeds 25 m/s apart are not flagged
+    assert not any("upper edge" in f and "interpolation" in f for f in flags)
+    fine = [850, 875, 900, 925, 950, 1100]
+    w2 = find_window(fine, [0.0140, 0.0120, 0.0100, 0.0090, 0.0080, 0.0064])
+    assert not any("linear interpolation" in f for f in review.window_flags(w2, fine))
 
 
 def test_analyse_table_lists_every_channel_and_summary_flags(crafted, capsys):
