@@ -20,12 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .critical import edge_bracket, find_window
+from .critical import EDGE_TOLERANCE, edge_bracket, find_window
 from .energy import energy_balance_error, hourglass_ratio
 from .recovery import DEFAULT_WINDOW, recovery_stats
 from .sources import load
 
-TOLERANCE = 50.0  # m/s: the window has stopped moving when no edge moves more than this
+TOLERANCE = EDGE_TOLERANCE  # m/s: the window has stopped moving when no edge moves more than this
 ORDER_RANGE = (0.05, 10.0)  # observed orders outside this are not credited as convergence
 CHANNELS = ("ALLVD_over_E0", "ALLAE_over_E0", "ALLAE_over_ALLIE", "energy_balance_error", "R_mean")
 

@@ -81,6 +81,12 @@ def find_window(velocities, r, rise: float = 0.5) -> Window:
                   tuple(notes))
 
 
+# m/s: how closely a window edge is placed; the resolution study calls a window settled when no
+# edge moves more than this, and an edge interpolated across a wider gap between studied speeds
+# is flagged (analysis/convergence.py, analysis/review.py)
+EDGE_TOLERANCE = 50.0
+
+
 def edge_bracket(velocities, edge: float) -> list | None:
     """[v_below, v_above] [m/s]: the studied speeds an interpolated window edge lies between;
     None where the edge is a studied speed or outside them (an open edge)."""

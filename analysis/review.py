@@ -19,18 +19,13 @@ import numpy as np
 
 from coldspray.workflow.store import CaseData
 
-from .critical import edge_bracket
+from .critical import EDGE_TOLERANCE, edge_bracket
 from .dumps import first_and_last_frames
 from .particles import lattice_spacing
 
 DOMINANCE = 0.9  # share of ALLSE in one body group above which the headline R is flagged
 NEAR_BOUNDARY = 0.25  # fraction of the block depth (and width) counted as "near" a boundary
 FAILED = 1.0  # JC damage at failure
-
-
-# m/s: a window edge interpolated across a wider gap between studied speeds is flagged (the
-# resolution study's criterion for a settled edge, analysis/convergence.py TOLERANCE)
-EDGE_GAP = 50.0
 
 
 def points_inside(window, velocities) -> int:
@@ -77,7 +72,7 @@ def window_flags(window, velocities) -> list[str]:
     for edge, is_open in (("lower", window.open_low), ("upper", window.open_high)):
         value = getattr(window, edge)
         b = None if is_open else edge_bracket(v, value)
-        if b and b[1] - b[0] > EDGE_GAP:
+        if b and b[1] - b[0] > EDGE_TOLERANCE:
             out.append(f"the {edge} edge ({value:.0f} m/s) is a linear interpolation of R between the "
                        f"studied {b[0]:.0f} and {b[1]:.0f} m/s: it is known to that {b[1] - b[0]:.0f} m/s "
                        "gap; add velocities inside it to place the edge")
