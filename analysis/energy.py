@@ -65,11 +65,14 @@ def recovery_curve(cases: list[CaseData], group: str = "total", statistic: str =
 
 # channels that are totals of others: not added again when the channels are summed
 AGGREGATES = ("ETOTAL", "ALLIE")
+# channels that are parts of others (ALLVD and ALLAE held by failed material): not added either
+PARTS = ("ALLVDF", "ALLAEF")
+NOT_ADDED = AGGREGATES + PARTS
 # channels that enter ETOTAL with a minus sign (work done on the system by the boundary)
 NEGATIVE = ("ALLWK",)
 # display order; channels of the store that are not listed here follow in the store's order
 ORDER = ("ALLKE", "ALLSE", "ALLPD", "ALLFD", "ALLVD", "ALLAE", "ALLDMD", "ALLCE", "ALLTW", "ALLWK",
-         "ALLIE", "ETOTAL")
+         "ALLIE", "ETOTAL", "ALLVDF", "ALLAEF")
 
 
 def channels(case: CaseData, group: str = "total") -> list[str]:
@@ -80,11 +83,11 @@ def channels(case: CaseData, group: str = "total") -> list[str]:
 
 def balance_terms(case: CaseData, group: str = "total") -> dict[str, np.ndarray]:
     """The terms whose sum is ETOTAL, each with its sign: every stored channel except the
-    aggregates (ETOTAL, ALLIE), boundary work as -ALLWK."""
+    aggregates (ETOTAL, ALLIE) and the parts (ALLVDF, ALLAEF), boundary work as -ALLWK."""
     e = case.energy[group]
     out = {}
     for ch in channels(case, group):
-        if ch in AGGREGATES:
+        if ch in NOT_ADDED:
             continue
         out[f"-{ch}" if ch in NEGATIVE else ch] = -np.asarray(e[ch]) if ch in NEGATIVE else np.asarray(e[ch])
     return out

@@ -17,7 +17,7 @@ from coldspray.workflow.store import case_key
 
 from . import damage_cutoff, plots, review, seed_figures, sensitivity, windows
 from .critical import find_window, schmidt_critical_velocity
-from .energy import AGGREGATES, INTERNAL, channel_sum, energy_balance_error, hourglass_ratio, numerical_share
+from .energy import INTERNAL, NOT_ADDED, channel_sum, energy_balance_error, hourglass_ratio, numerical_share
 from .particles import REBOUND_FRACTION, case_outcome
 from .recovery import DEFAULT_WINDOW, recovery_curve, recovery_stats
 from .sources import Results, load
@@ -148,10 +148,10 @@ def _energy_section(res) -> str:
                        f"{100 * energy_balance_error(c):.3f}"])
     notes = next((c.energy_notes for c in res.cases if c.energy_notes), {})
     lst = "".join(f"<li><b>{_e(k)}</b>: {_e(v)}</li>" for k, v in notes.items())
-    agg = ", ".join(c for c in chans if c in AGGREGATES)
+    agg = ", ".join(c for c in chans if c in NOT_ADDED)
     return f"""<h2>Energy partition at the end time</h2>
 <p>Every channel the store holds, whole system. sum = {_e(sum_expression(chans))}
-(not added: {_e(agg)}, totals of the others); the column sum - ETOTAL shows that nothing is left out.</p>
+(not added: {_e(agg)}, totals or parts of the others); the column sum - ETOTAL shows that nothing is left out.</p>
 {_table(["v [m/s]", "status"] + [f"{ch} [{u}]" for ch in chans]
         + [f"sum [{u}]", f"sum - ETOTAL [{u}]", "(ALLVD + ALLAE) / E0 [%]", "energy balance error [%]"],
         rows, "Whole system")}

@@ -36,7 +36,7 @@ def units_map(energy_unit: str) -> dict[str, str]:
         "ALLIE": energy_unit,
         "recovery": "1", "end": "1", "mean": "1", "min": "1", "max": "1",
         "ALLVD_over_E0": "1", "ALLAE_over_E0": "1", "ALLAE_over_ALLIE": "1", "numerical_share": "1",
-        "energy_balance_error": "1", "ALLSE_share": "1",
+        "numerical_share_failed": "1", "energy_balance_error": "1", "ALLSE_share": "1",
         "restitution": "1", "final_velocity": "m/s", "impact_speed": "m/s",
         "attached_restitution": "1", "attached_velocity": "m/s", "attached_fraction": "1",
         "crater_depth": "m", "flattening": "1", "peak_temperature": "K", "peak_plastic_strain": "1",
@@ -170,6 +170,9 @@ def _case_numbers(c, window: float) -> dict:
         "ALLAE_over_E0": num(last("ALLAE") / e0) if e0 > 0 else None,
         "ALLAE_over_ALLIE": num(hourglass_ratio(c)),
         "numerical_share": num((last("ALLVD") + last("ALLAE")) / e0) if e0 > 0 else None,
+        # the part of it in failed material (ALLVDF + ALLAEF); None for stores without them
+        "numerical_share_failed": num((last("ALLVDF") + last("ALLAEF")) / e0)
+        if e0 > 0 and "ALLVDF" in e else None,
         "ALLSE_share": {g: num(s) for g, s in shares.items()},
         "energy_balance_error": num(energy_balance_error(c)),
     }

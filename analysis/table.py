@@ -9,7 +9,7 @@
 """
 from __future__ import annotations
 
-from .energy import AGGREGATES, NEGATIVE, channel_sum, channels, energy_balance_error, numerical_share
+from .energy import NEGATIVE, NOT_ADDED, PARTS, channel_sum, channels, energy_balance_error, numerical_share
 from .particles import outcome_of_velocity
 from .recovery import DEFAULT_WINDOW, recovery_stats
 from .sources import Results
@@ -33,7 +33,7 @@ def sum_expression(chans) -> str:
     """'ALLKE + ALLSE + ... - ALLWK': how the channels add up to ETOTAL."""
     text = ""
     for c in chans:
-        if c in AGGREGATES:
+        if c in NOT_ADDED:
             continue
         sign = "-" if c in NEGATIVE else "+"
         text += (f" {sign} " if text else ("-" if sign == "-" else "")) + c
@@ -47,7 +47,8 @@ def energy_table(res: Results, r_window: float = DEFAULT_WINDOW) -> str:
     head = f"{'v [m/s]':>8} {'status':>7} " + " ".join(f"{c:>{w}}" for c in chans) + \
         f" {'sum':>{w}} {'sum-ETOTAL':>{w}}"
     lines = [f"Energy partition at the end time, whole system [{u}]: every channel in the store; "
-             f"sum = {sum_expression(chans)} ({', '.join(c for c in chans if c in AGGREGATES)} not added)",
+             f"sum = {sum_expression(chans)} ({', '.join(c for c in chans if c in NOT_ADDED)} not added: "
+             f"totals{' and parts' if any(c in PARTS for c in chans) else ''} of the others)",
              head, "-" * len(head)]
     for c in sorted(res.cases, key=lambda c: c.velocity):
         if c.status != "ok" or "total" not in c.energy:

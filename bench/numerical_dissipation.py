@@ -14,6 +14,8 @@ DIR/<study>[-<set>] (default DIR /tmp/numdiss) and is resumed there like `coldsp
 Columns, all at the end time unless stated:
   ALLVD/E0, ALLAE/E0   artificial viscosity and hourglass work over the initial kinetic energy
   ALLAE/ALLIE          hourglass work over the internal energy (analysis.energy.internal_energy)
+  failed/E0            the part of ALLVD + ALLAE held by SPH particles failed (JC D = 1) by the end
+                       (ALLVDF + ALLAEF; "-" for runs made before those channels existed)
   balance              max |ETOTAL(t) - ETOTAL(0)| / ETOTAL(0) over the run
   R end                ALLSE / (ALLPD + ALLFD), total, at the end time
   R mean10             the mean of R(t) over the last 10 ns (uniform in time)
@@ -90,6 +92,8 @@ def rows_of(folder: Path) -> list[dict]:
             study=res.name, v=c.velocity, status="ok",
             vd=float(e["ALLVD"][-1]) / e0, ae=float(e["ALLAE"][-1]) / e0,
             ae_ie=hourglass_ratio(c),
+            failed=(float(e["ALLVDF"][-1]) + float(e["ALLAEF"][-1])) / e0
+            if "ALLVDF" in e and "ALLAEF" in e else float("nan"),
             pd=float(e["ALLPD"][-1]) / e0, fd=float(e["ALLFD"][-1]) / e0,
             balance=c.energy_error, r_end=float(r_t[-1]), r_mean=r_mean,
             r_min=float(np.nanmin(r_late)), r_max=float(np.nanmax(r_late)),
@@ -101,10 +105,14 @@ def rows_of(folder: Path) -> list[dict]:
     return rows
 
 
+def _pct(x: float) -> str:
+    return "-" if x != x else f"{x:.2%}"
+
+
 def table(rows: list[dict], label: str = "") -> str:
     # the study column is as wide as its longest name (at least 22), so names are never cut
     w = max([22, len(label)] + [len(r["study"]) for r in rows])
-    head = (f"{'study':<{w}} {'v [m/s]':>7} {'ALLVD/E0':>9} {'ALLAE/E0':>9} {'AE/ALLIE':>9} "
+    head = (f"{'study':<{w}} {'v [m/s]':>7} {'ALLVD/E0':>9} {'ALLAE/E0':>9} {'AE/ALLIE':>9} {'failed/E0':>9} "
             f"{'ALLPD/E0':>9} {'ALLFD/E0':>9} {'balance':>8} {'R end':>7} {'R mean10':>8} "
             f"{'R min10':>7} {'R max10':>7} {'Tmax [K]':>8} {'e [1]':>7} {'de5':>7}")
     out = [head, "-" * len(head)]
@@ -114,7 +122,8 @@ def table(rows: list[dict], label: str = "") -> str:
             out.append(f"{name:<{w}} {r['v']:7.0f} FAILED: {r['cause']}")
             continue
         out.append(f"{name:<{w}} {r['v']:7.0f} {r['vd']:9.2%} {r['ae']:9.2%} {r['ae_ie']:9.2%} "
-                   f"{r['pd']:9.2%} {r['fd']:9.2%} {r['balance']:8.3%} {r['r_end']:7.4f} "
+                   f"{_pct(r.get('failed', float('nan'))):>9} {r['pd']:9.2%} {r['fd']:9.2%} "
+                   f"{r['balance']:8.3%} {r['r_end']:7.4f} "
                    f"{r['r_mean']:8.4f} {r['r_min']:7.4f} {r['r_max']:7.4f} {r['tmax']:8.0f} "
                    f"{r['e']:7.4f} {r['de']:+7.4f}")
     return "\n".join(out)

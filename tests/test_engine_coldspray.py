@@ -132,6 +132,46 @@ def test_lmp_finds_the_plugin_through_the_entry_point(tmp_path):
     assert "coldspray: reached end time" in log and "Loaded 1 plugins from" in log
 
 
+FAILING = disc_study_text("ti-on-ti64-fast", "Ti", "Ti6Al4V", "[1000.0]", "10e-9", depth="8e-6",
+                          rest="[numerics]\nparticles_per_diameter = 8\nchunk_steps = 25\nframes = 2\n")
+
+
+def test_failed_material_parts_of_the_numerical_channels(tmp_path):
+    """ALLVDF and ALLAEF, the ALLVD and ALLAE held by failed SPH particles (D = 1), are parts of
+    those channels: never larger than them, zero without failure, and not counted again in the
+    balance (the stored channels still sum to ETOTAL)."""
+    from coldspray.analysis.energy import channel_sum
+    from coldspray.analysis.dumps import read_frame
+    runs = {}
+    for damage in ("true", "false"):
+        study = parse_study(FAILING.replace("frames = 2\n", f"frames = 2\ndamage = {damage}\n"), source="f.toml")
+        (case,) = run_study(study, tmp_path / damage, progress=False)
+        assert case.status == "ok", case.cause
+        runs[damage] = case
+    e0 = runs["true"].energy["total"]["ALLKE"][0]
+    for damage, case in runs.items():
+        for g, e in case.energy.items():
+            assert np.all(e["ALLVDF"] <= e["ALLVD"] + 1e-12 * e0), (damage, g)
+            assert np.all(e["ALLAEF"] <= np.maximum(e["ALLAE"], 0.0) + 1e-12 * e0), (damage, g)
+        np.testing.assert_allclose(channel_sum(case), case.energy["total"]["ETOTAL"], rtol=1e-9, atol=1e-9 * e0)
+    # without damage nothing fails: the parts are zero while the channels are not
+    off = runs["false"].energy["total"]
+    assert off["ALLVD"][-1] > 1e-3 * e0 and np.max(np.abs(off["ALLVDF"])) == 0.0
+    # with damage, SPH particles fail at 1000 m/s and hold a measurable part of ALLVD
+    frame = read_frame(sorted((tmp_path / "true" / "v1000").glob("dump.*.lammpstrj"))[-1])
+    assert np.count_nonzero(frame["c_dmg"] >= 1.0) > 0
+    on = runs["true"].energy["total"]
+    assert on["ALLVDF"][-1] > 0.1 * on["ALLVD"][-1]  # measured: 92 % (Ti at 1000 m/s, 8 per diameter)
+    # summary.json carries the part beside the whole
+    import json
+
+    from coldspray.cli import main
+    assert main(["analyse", str(tmp_path / "true")]) == 0
+    (entry,) = json.loads((tmp_path / "true" / "summary.json").read_text())["cases"]
+    assert entry["numerical_share_failed"] == pytest.approx((on["ALLVDF"][-1] + on["ALLAEF"][-1]) / e0, rel=1e-12)
+    assert entry["numerical_share_failed"] < entry["numerical_share"]
+
+
 @pytest.mark.slow
 def test_shipped_seed_2d_runs_to_the_end_at_1100_ms(tmp_path):
     """The default study at its fastest impact, as `make demo` runs it: to 50 ns, energy closed

@@ -14,8 +14,8 @@ pytestmark = pytest.mark.lammps
 
 CASE_KEYS = {"velocity", "status", "cause", "end_time", "wall_time", "E0", "energy", "channel_sum", "ETOTAL",
              "ALLIE", "recovery", "ALLVD_over_E0", "ALLAE_over_E0", "ALLAE_over_ALLIE", "numerical_share",
-             "ALLSE_share", "energy_balance_error", "crater_depth", "particles", "substrate_failed", "erosion",
-             "damage_cutoff", "engine_build"}
+             "numerical_share_failed", "ALLSE_share", "energy_balance_error", "crater_depth", "particles",
+             "substrate_failed", "erosion", "damage_cutoff", "engine_build"}
 PARTICLE_KEYS = {"label", "outcome", "restitution", "final_velocity", "impact_speed", "crater_depth",
                  "flattening", "peak_temperature", "peak_plastic_strain", "attached_restitution",
                  "attached_velocity", "attached_fraction"}
@@ -46,6 +46,7 @@ def test_summary_keys_and_units(summary):
     for c in s["cases"]:
         assert set(c) == CASE_KEYS and c["status"] == "ok"
         assert c["engine_build"] is None  # the stock engine loads no plugin
+        assert c["numerical_share_failed"] is None  # nor books the parts in failed material
         assert set(c["recovery"]) == set(c["energy"]) and "total" in c["recovery"]
         for st in c["recovery"].values():
             assert {"end", "mean", "min", "max"} <= set(st)

@@ -17,7 +17,7 @@ from .errors import StudyError
 
 # channels a body group may carry in the thermo output, in Abaqus names
 CHANNELS = ("ALLKE", "ALLIE", "ALLSE", "ALLPD", "ALLFD", "ALLVD", "ALLAE", "ALLDMD", "ALLCE",
-            "ALLWK", "ALLTW", "ETOTAL", "ALLBE", "ALLBD")
+            "ALLWK", "ALLTW", "ETOTAL", "ALLBE", "ALLBD", "ALLVDF", "ALLAEF")
 
 # Interface diagnostics per body (coldspray engine; workflow.deck writes them), over the body's
 # SPH particles in contact with another body now: count, mean plastic strain, mean and highest

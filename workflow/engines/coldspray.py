@@ -21,7 +21,8 @@ BOND_COLUMNS = {"ALLBE": 16, "ALLBD": 17}
 # energy channels per body group in thermo order, and the thermo value of each
 _VALUES = {"ALLKE": "v_ke_{g}", "ALLIE": "v_ie_{g}",
            **{n: f"v_{n.lower()}_{{g}}" for n in COLUMNS},
-           "ETOTAL": "v_et_{g}", "TMAX": "c_tmax_{g}"}
+           "ETOTAL": "v_et_{g}", "TMAX": "c_tmax_{g}",
+           "ALLVDF": "v_allvdf_{g}", "ALLAEF": "v_allaef_{g}"}
 CHANNELS = tuple(_VALUES)
 BOND_CHANNELS = tuple(BOND_COLUMNS)
 
@@ -50,6 +51,10 @@ NOTES = {
              "(contact.tangential = \"spring\")",
     "ALLWK": "work done by the held bottom layers (fix coldspray/setvel)",
     "ETOTAL": "ALLKE + ALLIE + ALLFD + ALLCE - ALLWK",
+    "ALLVDF": "the part of ALLVD booked by SPH particles failed (JC damage D = 1) by then, including "
+              "what they booked before they failed; not added again to ETOTAL",
+    "ALLAEF": "the part of ALLAE booked by SPH particles failed (JC damage D = 1) by then; not added "
+              "again to ETOTAL",
 }
 # interface bonding ([bonding] enabled): the two bond channels, and ETOTAL with them
 BOND_NOTES = {
@@ -225,11 +230,18 @@ class ColdsprayEngine(Engine):
             "compute         dmg all smd/damage",
         ]
         columns = dict(COLUMNS, **(BOND_COLUMNS if c.bonding else {}))
+        # where the numerical channels sit: their part in fully damaged (failed) material
+        cmds += ['variable        failed atom "c_en[10] >= 1.0"    # JC failure: D = 1',
+                 "variable        vdfail atom v_failed*c_en[3]",
+                 "variable        aefail atom v_failed*c_en[4]"]
         for g in c.groups:
             cols = " ".join(f"c_en[{k}]" for k in columns.values())
             cmds += [f"compute         kesum_{g} {g} reduce sum c_ke",
                      f"compute         esum_{g} {g} reduce sum {cols}",
-                     f"compute         tmax_{g} {g} reduce max c_en[9]"]
+                     f"compute         tmax_{g} {g} reduce max c_en[9]",
+                     f"compute         fsum_{g} {g} reduce sum v_vdfail v_aefail",
+                     f"variable        allvdf_{g} equal c_fsum_{g}[1]",
+                     f"variable        allaef_{g} equal c_fsum_{g}[2]"]
             for k, name in enumerate(columns, start=1):
                 cmds.append(f"variable        {name.lower()}_{g} equal c_esum_{g}[{k}]")
             bond_terms = f"+v_allbe_{g}+v_allbd_{g}" if c.bonding else ""
@@ -248,6 +260,8 @@ class ColdsprayEngine(Engine):
             "mostly the work of the Grueneisen energy term Gamma0 rho0 Em (heat turned into motion where\n"
             "hot material expands; no Abaqus counterpart). ALLIE = ALLSE + ALLPD + ALLVD + ALLAE + ALLDMD +\n"
             "ALLTW; ETOTAL = ALLKE + ALLIE + ALLFD + ALLCE - ALLWK is conserved. TMAX: hottest particle [K].\n"
+            "ALLVDF, ALLAEF: the parts of ALLVD and ALLAE held by SPH particles failed (JC D = 1) by then\n"
+            "(what they booked before failing included); parts, not added again to ETOTAL.\n"
             "IF*_<body>: interface diagnostics over the body's SPH particles in contact now (count, mean\n"
             "plastic strain, mean and highest temperature [K], mean von Mises stress [Pa], mean plastic\n"
             "strain rate [1/s], highest speed across the impact direction [m/s])."))
