@@ -128,3 +128,14 @@ def numerical_share(case: CaseData) -> float:
     e0 = float(e["ALLKE"][0]) if "ALLKE" in e else 0.0
     num = sum(float(e[c][-1]) for c in ("ALLVD", "ALLAE") if c in e)
     return num / e0 if e0 > 0 else float("nan")
+
+
+def numerical_share_failed(case: CaseData) -> float:
+    """(ALLVDF + ALLAEF) / E0 at the end time: the part of numerical_share held by SPH particles
+    failed (JC D = 1) by then; NaN for a store without those channels (stock engine, older runs)."""
+    e = case.energy["total"]
+    e0 = float(e["ALLKE"][0]) if "ALLKE" in e else 0.0
+    if "ALLVDF" not in e or e0 <= 0:
+        return float("nan")
+    return (float(e["ALLVDF"][-1]) + float(e["ALLAEF"][-1] if "ALLAEF" in e else 0.0)) / e0
+

@@ -17,7 +17,8 @@ from coldspray.workflow.store import case_key
 
 from . import damage_cutoff, plots, review, seed_figures, sensitivity, windows
 from .critical import find_window, schmidt_critical_velocity
-from .energy import INTERNAL, NOT_ADDED, channel_sum, energy_balance_error, hourglass_ratio, numerical_share
+from .energy import (INTERNAL, NOT_ADDED, channel_sum, energy_balance_error, hourglass_ratio, numerical_share,
+                     numerical_share_failed)
 from .particles import REBOUND_FRACTION, case_outcome
 from .recovery import DEFAULT_WINDOW, recovery_curve, recovery_stats
 from .sources import Results, load
@@ -55,6 +56,11 @@ def build_report(path: str | Path, rise: float = 0.5, r_window: float = DEFAULT_
     out = res.folder / "report.html"
     out.write_text("\n".join(parts) + "\n</body></html>\n", encoding="utf-8")
     return out, window
+
+
+def _pct(x: float) -> str:
+    """A share in percent, "-" where it is not known (NaN)."""
+    return "-" if x != x else f"{100 * x:.1f}"
 
 
 def _e(x) -> str:
@@ -138,14 +144,14 @@ def _energy_section(res) -> str:
     rows = []
     for c in sorted(res.cases, key=lambda c: c.velocity):
         if c.status != "ok" or "total" not in c.energy:
-            rows.append([f"{c.velocity:g}", f"{c.status.upper()}: {c.cause}"] + [""] * (len(chans) + 4))
+            rows.append([f"{c.velocity:g}", f"{c.status.upper()}: {c.cause}"] + [""] * (len(chans) + 5))
             continue
         e = c.energy["total"]
         total = float(channel_sum(c)[-1])
         et = float(e["ETOTAL"][-1]) if "ETOTAL" in e else float("nan")
         rows.append([f"{c.velocity:g}", "ok"] + [f"{e[ch][-1]:.4e}" if ch in e else "-" for ch in chans]
                     + [f"{total:.4e}", f"{total - et:+.1e}", f"{100 * numerical_share(c):.1f}",
-                       f"{100 * energy_balance_error(c):.3f}"])
+                       _pct(numerical_share_failed(c)), f"{100 * energy_balance_error(c):.3f}"])
     notes = next((c.energy_notes for c in res.cases if c.energy_notes), {})
     lst = "".join(f"<li><b>{_e(k)}</b>: {_e(v)}</li>" for k, v in notes.items())
     agg = ", ".join(c for c in chans if c in NOT_ADDED)
@@ -153,7 +159,8 @@ def _energy_section(res) -> str:
 <p>Every channel the store holds, whole system. sum = {_e(sum_expression(chans))}
 (not added: {_e(agg)}, totals or parts of the others); the column sum - ETOTAL shows that nothing is left out.</p>
 {_table(["v [m/s]", "status"] + [f"{ch} [{u}]" for ch in chans]
-        + [f"sum [{u}]", f"sum - ETOTAL [{u}]", "(ALLVD + ALLAE) / E0 [%]", "energy balance error [%]"],
+        + [f"sum [{u}]", f"sum - ETOTAL [{u}]", "(ALLVD + ALLAE) / E0 [%]",
+           "of it in failed material, (ALLVDF + ALLAEF) / E0 [%]", "energy balance error [%]"],
         rows, "Whole system")}
 <p>Energy balance error: max over time of |ETOTAL(t) - ETOTAL(0)| / ETOTAL(0).</p>
 <p>How the channels are obtained on this engine:</p><ul>{lst}</ul>"""

@@ -16,7 +16,8 @@ from coldspray.workflow.store import case_key
 
 from . import damage_cutoff, erosion, review, windows
 from .critical import find_window
-from .energy import INTERNAL, channel_sum, channels, energy_balance_error, hourglass_ratio, internal_energy
+from .energy import (INTERNAL, channel_sum, channels, energy_balance_error, hourglass_ratio, internal_energy,
+                     numerical_share_failed)
 from .particles import REBOUND_FRACTION, case_outcome
 from .recovery import DEFAULT_WINDOW, recovery_curve, recovery_table
 from .sources import Results
@@ -171,8 +172,7 @@ def _case_numbers(c, window: float) -> dict:
         "ALLAE_over_ALLIE": num(hourglass_ratio(c)),
         "numerical_share": num((last("ALLVD") + last("ALLAE")) / e0) if e0 > 0 else None,
         # the part of it in failed material (ALLVDF + ALLAEF); None for stores without them
-        "numerical_share_failed": num((last("ALLVDF") + last("ALLAEF")) / e0)
-        if e0 > 0 and "ALLVDF" in e else None,
+        "numerical_share_failed": None if "ALLVDF" not in e else num(numerical_share_failed(c)),
         "ALLSE_share": {g: num(s) for g, s in shares.items()},
         "energy_balance_error": num(energy_balance_error(c)),
     }

@@ -9,7 +9,8 @@
 """
 from __future__ import annotations
 
-from .energy import NEGATIVE, NOT_ADDED, PARTS, channel_sum, channels, energy_balance_error, numerical_share
+from .energy import (NEGATIVE, NOT_ADDED, PARTS, channel_sum, channels, energy_balance_error, numerical_share,
+                     numerical_share_failed)
 from .particles import outcome_of_velocity
 from .recovery import DEFAULT_WINDOW, recovery_stats
 from .sources import Results
@@ -62,10 +63,11 @@ def energy_table(res: Results, r_window: float = DEFAULT_WINDOW) -> str:
     lines.append("")
     win = f"{r_window * 1e9:g} ns"
     head2 = (f"{'v [m/s]':>8} {'R end':>8} {'R mean':>8} {'R min':>8} {'R max':>8} "
-             f"{'(VD+AE)/E0':>10} {'dE/E0 [%]':>9}  particles: restitution [1], outcome")
+             f"{'(VD+AE)/E0':>10} {'failed':>7} {'dE/E0 [%]':>9}  particles: restitution [1], outcome")
     lines += [f"Recovery coefficient R = ALLSE / (ALLPD + ALLFD) [1]: at the end time and mean, min, max over "
               f"the last {win} (the window uses the mean); numerical share (ALLVD + ALLAE) / E0 at the end "
-              "(E0 = initial kinetic energy); energy balance error max |ETOTAL - ETOTAL0| / ETOTAL0:",
+              "(E0 = initial kinetic energy), the part of it held by failed SPH particles (JC D = 1; ALLVDF + ALLAEF); "
+              "energy balance error max |ETOTAL - ETOTAL0| / ETOTAL0:",
               head2, "-" * len(head2)]
     for c in _ok(res):
         s = recovery_stats(c, "total", r_window)
@@ -75,7 +77,8 @@ def energy_table(res: Results, r_window: float = DEFAULT_WINDOW) -> str:
             e = -v1 / v0 if v0 else float("nan")
             parts.append(f"{k}:{e:+.2f} {outcome_of_velocity(v0, v1)}")
         lines.append(f"{c.velocity:8.0f} {s.end:8.4f} {s.mean:8.4f} {s.min:8.4f} {s.max:8.4f} "
-                     f"{100 * numerical_share(c):9.1f}% {100 * energy_balance_error(c):9.3f}  " + ", ".join(parts))
+                     f"{100 * numerical_share(c):9.1f}% {_percent(numerical_share_failed(c)):>7} "
+                     f"{100 * energy_balance_error(c):9.3f}  " + ", ".join(parts))
     groups = _groups(res)
     if groups:
         lines.append("")
@@ -88,6 +91,10 @@ def energy_table(res: Results, r_window: float = DEFAULT_WINDOW) -> str:
                 cells.append(f"{st.end:8.4f}/{st.mean:<8.4f}")
             lines.append(f"{c.velocity:8.0f} " + " ".join(f"{x:>17}" for x in cells))
     return "\n".join(lines)
+
+
+def _percent(x: float) -> str:
+    return "-" if x != x else f"{100 * x:.1f}%"
 
 
 def notes(res: Results) -> str:
