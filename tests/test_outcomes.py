@@ -112,6 +112,23 @@ def test_spec_kernel_strain_reaches_every_generated_study():
     assert "strain_measure" not in osp.study_text(plain, plain.pairs[0], plain.pairs[0].diameters[0])
 
 
+def test_a_pair_refined_keeps_the_kernel_width_with_its_own_passes():
+    """Al on Al at 12 per diameter with 5 passes beside the spec's 8 per diameter and 2 passes:
+    the kernel strain spans the same physical width (passes ~ resolution squared)."""
+    text = CHEAP.replace("strain_threshold = 0.5\n", 'strain_threshold = 0.5\nstrain_measure = "kernel"\n'
+                         "kernel_passes = 2\n")
+    text = text.replace("tolerance = 200\nend_time = 12e-9\n[[pair]]",
+                        "tolerance = 200\nparticles_per_diameter = 12\nkernel_passes = 5\n"
+                        "end_time = 12e-9\n[[pair]]", 1)
+    spec = osp.parse_spec(text, source="k.toml")
+    refined, other = spec.pairs
+    a = osp.impact_study(spec, refined, refined.diameters[0])
+    b = osp.impact_study(spec, other, other.diameters[0])
+    assert (a.numerics.particles_per_diameter, a.bonding.kernel_passes) == (12, 5)
+    assert (b.numerics.particles_per_diameter, b.bonding.kernel_passes) == (8, 2)
+    assert "12 SPH particles per diameter (kernel strain 5 passes)" in osp.table_resolution(spec)
+
+
 @pytest.mark.parametrize("change, field, words", [
     (("velocities = [300, 700]", "velocities = [5, 700]"), "pair[0].velocities[0]", ["5 m/s", ">= 10"]),
     (("dimension = 2", "dimension = 4"), "impact.dimension", ["4", "<= 3"]),
@@ -125,6 +142,8 @@ def test_spec_kernel_strain_reaches_every_generated_study():
                                                        "unknown material 'Alu'"]),
     (("strain_threshold = 0.5\n", "strain_threshold = 0.5\nkernel_passes = 3\n"), "bonding.kernel_passes",
      ["3 needs strain_measure", '"kernel"', "only 1"]),
+    (("tolerance = 200\nend_time = 12e-9\n[[pair]]", "tolerance = 200\nkernel_passes = 4\nend_time = 12e-9\n[[pair]]"),
+     "pair[0].kernel_passes", ["4 needs [bonding] strain_measure", '"kernel"']),
     (("strain_threshold = 0.5\n", 'strain_threshold = 0.5\nstrain_measure = "mean"\n'),
      "bonding.strain_measure", ["'mean'", "particle", "kernel"]),
 ])
