@@ -217,3 +217,27 @@ def test_grown_supports_get_the_skin_the_plugin_needs(tmp_path):
     updates, missing = float(line.split()[1]), float(line.split()[3])
     assert updates >= 1, "no reference update happened: the growth was not exercised"
     assert missing == 0
+
+
+def test_damage_scope_keeps_the_powder_or_the_substrate_undamaged(tmp_path):
+    """numerics.damage_scope: "substrate" leaves the powder particle without JC damage (no SPH
+    particle of it fails at 1000 m/s, where 92 % of the Ti disc's ALLVD is in failed material with
+    damage everywhere), "powder" the substrate; the deck says which body has no damage."""
+    from coldspray.analysis.dumps import read_frame
+    failed = {}
+    for scope in ("substrate", "powder"):
+        text = FAILING.replace("frames = 2\n", f'frames = 2\ndamage_scope = "{scope}"\n')
+        study = parse_study(text, source="s.toml")
+        (case,) = run_study(study, tmp_path / scope, progress=False)
+        assert case.status == "ok", case.cause
+        assert case.energy_error < 0.01
+        deck = (tmp_path / scope / "v1000" / "in.lammps").read_text()
+        assert f"# no JC damage (numerics.damage_scope = {scope})" in deck
+        frame = read_frame(sorted((tmp_path / scope / "v1000").glob("dump.*.lammpstrj"))[-1])
+        dmg, typ = frame["c_dmg"], frame["type"]
+        failed[scope] = {"particle": int(np.count_nonzero(dmg[typ == 1] >= 1.0)),
+                         "substrate": int(np.count_nonzero(dmg[typ == 2] >= 1.0)),
+                         "particle_damage": float(np.max(dmg[typ == 1])),
+                         "substrate_damage": float(np.max(dmg[typ == 2]))}
+    assert failed["substrate"]["particle_damage"] == 0.0 and failed["substrate"]["substrate_damage"] > 0.0
+    assert failed["powder"]["substrate_damage"] == 0.0 and failed["powder"]["particle"] > 0

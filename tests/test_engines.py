@@ -68,6 +68,7 @@ STOCK = lammps_inputs.studies()["seed-2d-stock"].read_text()
     ("[bonding]\nenabled = true\n", "bonding.enabled"),
     ("[numerics]\ndamage_d3 = \"as-printed\"\n", "numerics.damage_d3"),
     ("[numerics]\ndamage_cutoff = -0.5\n", "numerics.damage_cutoff"),
+    ("[numerics]\ndamage_scope = \"substrate\"\n", "numerics.damage_scope"),
 ])
 def test_stock_refuses_coldspray_only_options_by_field(extra, field):
     text = STOCK.replace("friction = 0.0\n", "")
@@ -90,3 +91,15 @@ def test_default_friction_differs_per_engine():
 def test_unknown_engine_names_the_known_ones():
     with pytest.raises(KeyError, match="'abaqus'; known: stock, coldspray"):
         get_engine("abaqus")
+
+
+def test_damage_scope_needs_damage_and_names_what_to_set():
+    text = lammps_inputs.studies()["seed-2d"].read_text().replace(
+        "[numerics]\n", '[numerics]\ndamage = false\ndamage_scope = "powder"\n', 1)
+    with pytest.raises(StudyError, match=r"numerics\.damage_scope: 'powder' needs damage = true.*damage_scope = 'all'"):
+        parse_study(text, source="s.toml")
+    ok = parse_study(text.replace("damage = false\n", ""), source="s.toml")
+    assert ok.numerics.damage_scope == "powder"
+    # the default, "all", keeps the digest of the folders made before the key existed
+    plain = parse_study(lammps_inputs.studies()["seed-2d"].read_text(), source="p.toml")
+    assert "damage_scope" not in plain.setup()["numerics"]

@@ -74,6 +74,7 @@ class Numerics:
     damage: bool = True  # JC damage (coldspray engine)
     damage_d3: str = "consistent"  # JC d3 sign: the library's consistent one, or "as-printed"
     damage_cutoff: float = -1.0 / 3.0  # 1, triaxiality below which JC damage does not grow
+    damage_scope: str = "all"  # bodies JC damage acts in: "all", "substrate" (powder undamaged) or "powder"
     # coldspray engine only:
     viscosity: str = "volumetric"  # "volumetric" (bulk viscosity in the stress) or "pairwise" (q1, q2)
     bulk_linear: float = 0.06  # linear bulk-viscosity coefficient b1 (Abaqus/Explicit default)
@@ -90,7 +91,7 @@ class Numerics:
 
 
 # numerics keys added after cases existed, with the value those cases computed with
-LEGACY_NUMERICS = {"hourglass_damage": "product", "hourglass_stiffness": "elastic"}
+LEGACY_NUMERICS = {"hourglass_damage": "product", "hourglass_stiffness": "elastic", "damage_scope": "all"}
 
 
 @dataclass(frozen=True)
@@ -305,6 +306,11 @@ NUMERICS_FIELDS = {
     # -1/3: no ductile fracture below it (Bao & Wierzbicki, Eng. Fract. Mech. 72 (2005) 1049)
     "damage_cutoff": Field("float", default=-1.0 / 3.0, low=-1.0e3, high=0.0,
                            help="triaxiality below which damage does not grow; -1000 = none"),
+    # single-particle impact models often leave the powder undamaged: its damage law is fitted far
+    # from these strains (docs/numerics.md, "Where the numerical channels sit")
+    "damage_scope": Field("str", default="all", choices=("all", "substrate", "powder"),
+                          help="bodies JC damage acts in: all, the substrate only (powder particles "
+                          "undamaged) or the powder only; coldspray engine, with damage = true"),
     "viscosity": Field("str", default="volumetric", choices=("volumetric", "pairwise"),
                        help="coldspray engine: bulk viscosity in the stress, or Monaghan's pairwise q1, q2"),
     "bulk_linear": Field("float", default=0.06, low=0.0, high=2.0, help="b1, coldspray engine"),
@@ -387,6 +393,9 @@ def parse_study(text: str, source: str = "<study>", library: dict | None = None)
                                  "(add it under [materials.NAME] in the study)")
         used[name] = library[name]
         where_used.setdefault(name, where)
+    if num.damage_scope != "all" and not num.damage:
+        raise r.error("numerics.damage_scope", f"'{num.damage_scope}' needs damage = true (with damage = "
+                      "false no body is damaged); set damage = true or damage_scope = 'all'")
     if num.damage_d3 == "as-printed":
         used = {n: mat.as_printed(m, keys=("jc_d3",)) for n, m in used.items()}
     study = Study(name=st["name"], description=st["description"], engine=st["engine"],

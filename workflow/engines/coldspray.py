@@ -185,13 +185,16 @@ class ColdsprayEngine(Engine):
                 + (f" bondpasses {passes}" if c.bonding and passes > 1 else "")]
         for i, name in enumerate(c.body_materials, start=1):
             g = group_id(name)
+            damaged = _damaged(num, i == c.sub_type)
             pair += [f"pair_coeff      {i} {i} coldspray/tlsph rho0 ${{rho_{g}}} E ${{E_{g}}} nu ${{nu_{g}}} "
                      f"cp ${{cp_{g}}} q1 ${{q1}} q2 ${{q2}} hg ${{hg}} bv1 ${{bv1}} bv2 ${{bv2}} hgv ${{hgv}} &",
                      f"                A ${{A_{g}}} B ${{B_{g}}} n ${{n_{g}}} C ${{C_{g}}} epdot0 ${{epdot0_{g}}} "
                      f"m ${{M_{g}}} Ttrans ${{T0_{g}}} Tmelt ${{Tm_{g}}} beta ${{beta}} &",
                      f"                c0 ${{c0_{g}}} s ${{s_{g}}} Gamma0 ${{Gam_{g}}}"
-                     + _kappa(c, name) + (" &" if num.damage else "")]
-            if num.damage:
+                     + _kappa(c, name) + (" &" if damaged else
+                                          f"    # no JC damage (numerics.damage_scope = {num.damage_scope})"
+                                          if num.damage else "")]
+            if damaged:
                 pair.append(f"                d1 ${{d1_{g}}} d2 ${{d2_{g}}} d3 ${{d3_{g}}} d4 ${{d4_{g}}} "
                             f"d5 ${{d5_{g}}} dcut ${{dcut}}")
         for i, j, e in contact_pairs(c):
@@ -295,6 +298,13 @@ class ColdsprayEngine(Engine):
 def interface_bodies(labels) -> list[str]:
     """The bodies with interface diagnostics: every particle, then the substrate."""
     return [f"p{lab}" for lab in labels] + ["substrate"]
+
+
+def _damaged(num, substrate: bool) -> bool:
+    """Whether JC damage acts in a body: numerics.damage, limited by numerics.damage_scope."""
+    if not num.damage:
+        return False
+    return num.damage_scope == "all" or (num.damage_scope == "substrate") == substrate
 
 
 def _interface_commands(c: DeckContext) -> list[str]:

@@ -55,6 +55,8 @@ class StockEngine(Engine):
             out.append(("numerics.damage_d3", _NO_FAILURE))
         if numerics.damage_cutoff != -1.0 / 3.0:
             out.append(("numerics.damage_cutoff", _NO_FAILURE))
+        if numerics.damage_scope != "all":
+            out.append(("numerics.damage_scope", _NO_FAILURE))
         if contact.friction > 0.0:
             out.append(("contact.friction",
                         f"value {contact.friction:g} needs engine = 'coldspray': stock smd/hertz contact "
