@@ -21,18 +21,20 @@ from pathlib import Path
 import numpy as np
 
 from .critical import EDGE_TOLERANCE, edge_bracket, find_window
-from .energy import energy_balance_error, hourglass_ratio
+from .energy import energy_balance_error, hourglass_ratio, numerical_share_failed
 from .recovery import DEFAULT_WINDOW, recovery_stats
 from .sources import load
 
 TOLERANCE = EDGE_TOLERANCE  # m/s: the window has stopped moving when no edge moves more than this
 ORDER_RANGE = (0.05, 10.0)  # observed orders outside this are not credited as convergence
-CHANNELS = ("ALLVD_over_E0", "ALLAE_over_E0", "ALLAE_over_ALLIE", "energy_balance_error", "R_mean")
+CHANNELS = ("ALLVD_over_E0", "ALLAE_over_E0", "ALLAE_over_ALLIE", "numerical_share_failed", "energy_balance_error",
+            "R_mean")
 
 
 def case_numbers(case, window: float = DEFAULT_WINDOW) -> dict:
     """The numerical channels of one finished case at its end time (as summary.json defines them):
-    ALLVD/E0, ALLAE/E0, ALLAE/ALLIE, the energy balance error, and R mean over the last window."""
+    ALLVD/E0, ALLAE/E0, ALLAE/ALLIE, the part of ALLVD + ALLAE in failed material over E0 (NaN
+    without ALLVDF), the energy balance error, and R mean over the last window."""
     e = case.energy["total"]
     e0 = float(e["ALLKE"][0])
     vd = float(e["ALLVD"][-1]) if "ALLVD" in e else 0.0
@@ -40,8 +42,14 @@ def case_numbers(case, window: float = DEFAULT_WINDOW) -> dict:
     return {"ALLVD_over_E0": vd / e0 if e0 > 0 else math.nan,
             "ALLAE_over_E0": ae / e0 if e0 > 0 else math.nan,
             "ALLAE_over_ALLIE": hourglass_ratio(case),
+            "numerical_share_failed": numerical_share_failed(case),
             "energy_balance_error": energy_balance_error(case),
             "R_mean": recovery_stats(case, "total", window).mean}
+
+
+def _share(x) -> str:
+    """A fraction in percent; "-" when unknown (None or NaN: a store without ALLVDF)."""
+    return "-" if x is None or x != x else f"{x:.2%}"
 
 
 def power_order(h, f) -> float:
@@ -194,18 +202,21 @@ def convergence_text(result: dict) -> str:
                                              for p in ppds))
     lines += ["", "Numerical channels at the end time per resolution (E0: initial kinetic energy; ALLIE as in "
               "summary.json; balance: max |ETOTAL(t) - ETOTAL(0)| / ETOTAL(0)):",
-              f"{'ppd':>4} {'v [m/s]':>8} {'ALLVD/E0':>9} {'ALLAE/E0':>9} {'AE/ALLIE':>9} {'balance':>8} "
-              f"{'R mean10':>9}  status"]
+              f"{'ppd':>4} {'v [m/s]':>8} {'ALLVD/E0':>9} {'ALLAE/E0':>9} {'AE/ALLIE':>9} {'failed/E0':>9} "
+              f"{'balance':>8} {'R mean10':>9}  status   (failed/E0: the part of ALLVD + ALLAE in failed "
+              "material)"]
     for p in ppds:
         for v in result["velocities"]:
             e = cases[p].get(v)
             if e is None:
                 continue
             if e["status"] != "ok":
-                lines.append(f"{p:4d} {v:8g} {'':>9} {'':>9} {'':>9} {'':>8} {'':>9}  {e['status']}: {e['cause']}")
+                lines.append(f"{p:4d} {v:8g} {'':>9} {'':>9} {'':>9} {'':>9} {'':>8} {'':>9}  "
+                             f"{e['status']}: {e['cause']}")
                 continue
             lines.append(f"{p:4d} {v:8g} {e['ALLVD_over_E0']:9.2%} {e['ALLAE_over_E0']:9.2%} "
-                         f"{e['ALLAE_over_ALLIE']:9.2%} {e['energy_balance_error']:8.3%} {e['R_mean']:9.4f}  ok")
+                         f"{e['ALLAE_over_ALLIE']:9.2%} {_share(e.get('numerical_share_failed')):>9} "
+                         f"{e['energy_balance_error']:8.3%} {e['R_mean']:9.4f}  ok")
     lines += ["", "Order against spacing h (f = C h^p, least squares over the resolutions) and R mean "
               "extrapolated to h -> 0 (Richardson, f = f0 + C h^p through three resolutions; '-': "
               "not monotone in h):",
@@ -268,6 +279,7 @@ def convergence_table(folders: dict[int, Path], rise: float = 0.5) -> tuple[str,
 UNITS = {"velocities": "m/s", "window": "m/s", "lower": "m/s", "upper": "m/s", "value": "m/s",
          "window_seconds": "s", "shift": "m/s", "tolerance": "m/s", "brackets": "m/s",
          "ALLVD_over_E0": "1", "ALLAE_over_E0": "1", "ALLAE_over_ALLIE": "1", "energy_balance_error": "1",
+         "numerical_share_failed": "1",
          "R_mean": "1", "order": "1 (exponent of the spacing h)", "ppds": "SPH particles per particle diameter"}
 
 

@@ -170,6 +170,10 @@ def test_failed_material_parts_of_the_numerical_channels(tmp_path):
     (entry,) = json.loads((tmp_path / "true" / "summary.json").read_text())["cases"]
     assert entry["numerical_share_failed"] == pytest.approx((on["ALLVDF"][-1] + on["ALLAEF"][-1]) / e0, rel=1e-12)
     assert entry["numerical_share_failed"] < entry["numerical_share"]
+    # and `coldspray convergence` reads the same number
+    from coldspray.analysis.convergence import case_numbers
+    assert case_numbers(runs["true"])["numerical_share_failed"] == pytest.approx(entry["numerical_share_failed"],
+                                                                                 rel=1e-12)
 
 
 @pytest.mark.slow
