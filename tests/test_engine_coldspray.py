@@ -245,3 +245,21 @@ def test_damage_scope_keeps_the_powder_or_the_substrate_undamaged(tmp_path):
                          "substrate_damage": float(np.max(dmg[typ == 2]))}
     assert failed["substrate"]["particle_damage"] == 0.0 and failed["substrate"]["substrate_damage"] > 0.0
     assert failed["powder"]["substrate_damage"] == 0.0 and failed["powder"]["particle"] > 0
+
+
+def test_nonlocal_damage_closes_the_balance_and_books_the_release(tmp_path):
+    """numerics.damage_width: D grows by the kernel average of the local increments (the deck's
+    dmgpasses), applied after the step's stress; a particle that fails there releases its elastic
+    energy into ALLDMD, and the energy balance holds as with the local law."""
+    from coldspray.analysis.dumps import read_frame
+    text = FAILING.replace("frames = 2\n", "frames = 2\ndamage_width = 1.5e-6\n")
+    study = parse_study(text, source="n.toml")
+    (case,) = run_study(study, tmp_path, progress=False)
+    assert case.status == "ok", case.cause
+    deck = (tmp_path / "v1000" / "in.lammps").read_text()
+    assert " dmgpasses 8 " in deck  # (1.5 um / (0.26 x 2.01 x 1 um))^2 = 8.2: 8 um at 8 per diameter
+    e = case.energy["total"]
+    assert case.energy_error < 0.01
+    assert e["ALLDMD"][-1] > 0.0
+    frame = read_frame(sorted((tmp_path / "v1000").glob("dump.*.lammpstrj"))[-1])
+    assert np.count_nonzero(frame["c_dmg"] >= 1.0) > 0

@@ -69,6 +69,7 @@ STOCK = lammps_inputs.studies()["seed-2d-stock"].read_text()
     ("[numerics]\ndamage_d3 = \"as-printed\"\n", "numerics.damage_d3"),
     ("[numerics]\ndamage_cutoff = -0.5\n", "numerics.damage_cutoff"),
     ("[numerics]\ndamage_scope = \"substrate\"\n", "numerics.damage_scope"),
+    ("[numerics]\ndamage_width = 1e-6\n", "numerics.damage_width"),
 ])
 def test_stock_refuses_coldspray_only_options_by_field(extra, field):
     text = STOCK.replace("friction = 0.0\n", "")
@@ -103,3 +104,12 @@ def test_damage_scope_needs_damage_and_names_what_to_set():
     # the default, "all", keeps the digest of the folders made before the key existed
     plain = parse_study(lammps_inputs.studies()["seed-2d"].read_text(), source="p.toml")
     assert "damage_scope" not in plain.setup()["numerics"]
+
+
+def test_nonlocal_damage_needs_damage_and_keeps_old_digests():
+    text = lammps_inputs.studies()["seed-2d"].read_text().replace(
+        "[numerics]\n", "[numerics]\ndamage = false\ndamage_width = 1e-6\n", 1)
+    with pytest.raises(StudyError, match=r"numerics\.damage_width: 1e-06 m needs damage = true"):
+        parse_study(text, source="s.toml")
+    plain = parse_study(lammps_inputs.studies()["seed-2d"].read_text(), source="p.toml")
+    assert "damage_width" not in plain.setup()["numerics"]  # 0 (local): the digest of before

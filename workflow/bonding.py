@@ -45,6 +45,13 @@ class Bonding:
 PASS_WIDTH = 0.26
 
 
+def passes_for_width(width: float, spacing: float, kernel_factor: float) -> int:
+    """Passes of the kernel average whose width sqrt(n) x PASS_WIDTH x kernel_factor x spacing is
+    nearest `width` [m] (n >= 1, n in proportion to the square of the resolution)."""
+    n = (width / (PASS_WIDTH * kernel_factor * spacing)) ** 2
+    return max(1, min(100, math.floor(n + 0.5)))
+
+
 def kernel_passes(b: "Bonding", spacing: float, kernel_factor: float) -> int:
     """Passes of the kernel average the deck gets: kernel_passes, or with kernel_width w [m]
     the n whose width sqrt(n) x PASS_WIDTH x kernel_factor x spacing is nearest w (n >= 1, n in
@@ -52,8 +59,7 @@ def kernel_passes(b: "Bonding", spacing: float, kernel_factor: float) -> int:
     particles_per_diameter changes."""
     if b.kernel_width is None:
         return b.kernel_passes
-    n = (b.kernel_width / (PASS_WIDTH * kernel_factor * spacing)) ** 2
-    return max(1, min(100, math.floor(n + 0.5)))
+    return passes_for_width(b.kernel_width, spacing, kernel_factor)
 
 
 BONDING_FIELDS = {

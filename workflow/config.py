@@ -75,6 +75,7 @@ class Numerics:
     damage_d3: str = "consistent"  # JC d3 sign: the library's consistent one, or "as-printed"
     damage_cutoff: float = -1.0 / 3.0  # 1, triaxiality below which JC damage does not grow
     damage_scope: str = "all"  # bodies JC damage acts in: "all", "substrate" (powder undamaged) or "powder"
+    damage_width: float = 0.0  # m, nonlocal JC damage: width of the kernel average of its increments (0 = local)
     # coldspray engine only:
     viscosity: str = "volumetric"  # "volumetric" (bulk viscosity in the stress) or "pairwise" (q1, q2)
     bulk_linear: float = 0.06  # linear bulk-viscosity coefficient b1 (Abaqus/Explicit default)
@@ -91,7 +92,8 @@ class Numerics:
 
 
 # numerics keys added after cases existed, with the value those cases computed with
-LEGACY_NUMERICS = {"hourglass_damage": "product", "hourglass_stiffness": "elastic", "damage_scope": "all"}
+LEGACY_NUMERICS = {"hourglass_damage": "product", "hourglass_stiffness": "elastic", "damage_scope": "all",
+                   "damage_width": 0.0}
 
 
 @dataclass(frozen=True)
@@ -311,6 +313,12 @@ NUMERICS_FIELDS = {
     "damage_scope": Field("str", default="all", choices=("all", "substrate", "powder"),
                           help="bodies JC damage acts in: all, the substrate only (powder particles "
                           "undamaged) or the powder only; coldspray engine, with damage = true"),
+    # a local damage law fails a band one particle wide, so the failed volume follows the spacing;
+    # a width makes it a length of the material's (Pijaudier-Cabot & Bazant 1987). No source fixes
+    # its value for these metals: an option for resolution studies, off by default
+    "damage_width": Field("float", default=0.0, low=0.0, high=1.0e-3, unit="m",
+                          help="nonlocal JC damage: D grows by the kernel average of the local increments "
+                          "over about this width (passes follow the spacing); 0 = local; coldspray engine"),
     "viscosity": Field("str", default="volumetric", choices=("volumetric", "pairwise"),
                        help="coldspray engine: bulk viscosity in the stress, or Monaghan's pairwise q1, q2"),
     "bulk_linear": Field("float", default=0.06, low=0.0, high=2.0, help="b1, coldspray engine"),
@@ -393,6 +401,9 @@ def parse_study(text: str, source: str = "<study>", library: dict | None = None)
                                  "(add it under [materials.NAME] in the study)")
         used[name] = library[name]
         where_used.setdefault(name, where)
+    if num.damage_width > 0.0 and not num.damage:
+        raise r.error("numerics.damage_width", f"{num.damage_width:g} m needs damage = true; set damage = true "
+                      "or damage_width = 0")
     if num.damage_scope != "all" and not num.damage:
         raise r.error("numerics.damage_scope", f"'{num.damage_scope}' needs damage = true (with damage = "
                       "false no body is damaged); set damage = true or damage_scope = 'all'")

@@ -2,7 +2,7 @@
 // pair_style coldspray/tlsph [refupdate <strain>] [refmeasure gradient|stretch] [refbodies all|each]
 //            [viscosity volumetric|pairwise] [hgplastic dissipative|capped|elastic]
 //            [hgframe reference|current] [hgflow <f>] [vischeat yes|no] [frictionheat yes|no]
-//            [supportgrowth <f>] [cflvisc <f>]
+//            [supportgrowth <f>] [dmgpasses <n>] [cflvisc <f>]
 // pair_coeff I I rho0 <v> E <v> nu <v> [cp <v>] [bv1 <v>] [bv2 <v>] [q1 <v>] [q2 <v>] [hg <v>] [hgv <v>]
 //            [A B n C epdot0 m Ttrans Tmelt <v>...] [T0 <v>] [beta <v>]
 //            [c0 <v> s <v> Gamma0 <v>] [d1 .. d5 <v>] [dcut <v>] [kappa <v>]
@@ -76,7 +76,7 @@ PairColdsprayTLSPH::PairColdsprayTLSPH(LAMMPS *lmp) :
     Pair(lmp), refupdate_strain(0.0), cfl_visc(1.2), update_pending(0), nmax(0), nmax_lcur(0), Fdef(nullptr), Mfor(nullptr),
     Bmat(nullptr), Fdot(nullptr), Lcur(nullptr), valid(nullptr), hgrate(nullptr), qmises(nullptr), hgstiff(nullptr), dtcfl(BIG), maxrad(0.0), dtstab(BIG), maxrad0(0.0), support_growth(1.0), comm_mode(0), fixint(nullptr),
     nupdates(0), partners_ncalls(-1), shape_dirty(true), hg_viscous(2), visc_pairwise(0), visc_heat(0),
-    friction_heat(1), hg_current(0), hg_flow(0.0), hg_damage(0), hg_tangent(0), ref_stretch(0), ref_per_body(0), maxmol(0), nthreads(1),
+    friction_heat(1), hg_current(0), hg_flow(0.0), hg_damage(0), hg_tangent(0), dmg_passes(0), ref_stretch(0), ref_per_body(0), maxmol(0), nthreads(1),
     gather_dirty(true), tcond(nullptr), nmax_cond(0), lost_total(0), lost_warned(0)
 {
   single_enable = 0;
@@ -167,6 +167,12 @@ void PairColdsprayTLSPH::settings(int narg, char **arg)
       support_growth = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
       if (support_growth < 1.0) error->all(FLERR, "pair_style coldspray/tlsph: supportgrowth must be >= 1, not {}", support_growth);
       iarg += 2;
+    } else if (strcmp(arg[iarg], "dmgpasses") == 0 && iarg + 1 < narg) {
+      dmg_passes = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      if (dmg_passes < 0 || dmg_passes > 100)
+        error->all(FLERR, "pair_style coldspray/tlsph: dmgpasses must be 0-100 (0 = local damage), not {}",
+                   arg[iarg + 1]);
+      iarg += 2;
     } else if (strcmp(arg[iarg], "cflvisc") == 0 && iarg + 1 < narg) {
       cfl_visc = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
       iarg += 2;
@@ -174,7 +180,8 @@ void PairColdsprayTLSPH::settings(int narg, char **arg)
       error->all(FLERR, "pair_style coldspray/tlsph: unknown keyword {} (or it lacks its value); accepted: "
                  "refupdate <strain>, refmeasure gradient|stretch, refbodies all|each, viscosity volumetric|pairwise, "
                  "hgplastic dissipative|capped|elastic, hgframe reference|current, hgflow <f>, "
-                 "hgdamage product|max|failed, hgstiffness elastic|tangent, vischeat yes|no, frictionheat yes|no, supportgrowth <f>, cflvisc <factor>", arg[iarg]);
+                 "hgdamage product|max|failed, hgstiffness elastic|tangent, vischeat yes|no, frictionheat yes|no, supportgrowth <f>, "
+                 "dmgpasses <n>, cflvisc <factor>", arg[iarg]);
   }
   if (refupdate_strain < 0.0) error->all(FLERR, "pair_style coldspray/tlsph: refupdate must be >= 0");
 }
@@ -1101,6 +1108,8 @@ void PairColdsprayTLSPH::constitutive_update(double **state, bool advance)
   const double dt = update->dt;
   double dtlow = BIG, dtstablow = BIG;
 
+  if (dmg_passes > 0) domega.assign((size_t) nlocal + atom->nghost, 0.0);
+
   // per particle, each thread its own; dynamic: plastic particles (JC return map) cost more and
   // sit together in the impact zone
 #pragma omp parallel for num_threads(nthreads) schedule(dynamic, 256) reduction(min : dtlow, dtstablow)
@@ -1218,12 +1227,14 @@ void PairColdsprayTLSPH::constitutive_update(double **state, bool advance)
         const double triax = (q > 0.0) ? -p / q : 0.0;
         JCFailure dp{M.d1, M.d2, M.d3, M.d4, M.d5, M.dcut};
         const double Ts = jc_homologous_temperature(st[ST_TEMP], M.Ttrans, M.Tmelt);
-        st[ST_DAMAGE] += jc_damage_increment(dp, dep, triax, st[ST_EPDOT] / M.epdot0, Ts);
+        const double dD = jc_damage_increment(dp, dep, triax, st[ST_EPDOT] / M.epdot0, Ts);
+        if (dmg_passes > 0) domega[i] = dD;    // averaged over the kernel after the loop
+        else st[ST_DAMAGE] += dD;
         if (triax < M.dcut) {    // flag where the cut-off acts: what it kept out of D
           st[ST_EPCUT] += dep;
           st[ST_DCUT] += dep / jc_failure_strain(dp, triax, st[ST_EPDOT] / M.epdot0, Ts);
         }
-        if (st[ST_DAMAGE] >= 1.0) {
+        if (dmg_passes == 0 && st[ST_DAMAGE] >= 1.0) {
           // failure: the stored deviatoric (and tensile volumetric) elastic energy is released
           st[ST_DAMAGE] = 1.0;
           const double Kv = M.eos ? M.rho0 * M.c0 * M.c0 : M.K;
@@ -1315,6 +1326,50 @@ void PairColdsprayTLSPH::constitutive_update(double **state, bool advance)
   }
   dtcfl = dtlow;
   dtstab = dtstablow;
+  if (advance && dmg_passes > 0) nonlocal_damage(state);
+}
+
+// Nonlocal JC damage (dmgpasses n): a local damage law fails a band one particle wide whatever
+// the spacing, so the failed volume follows the resolution (docs/numerics.md, "Where the numerical
+// channels sit": 76-80 % of a seed Ti particle at 10 per diameter, 34-41 % at 20). Here D grows by
+// the kernel average of the local increments dep / ep_f (n passes: about sqrt(n) x the kernel's
+// width, a fixed length when n goes with the square of the resolution), the integral average of
+// Pijaudier-Cabot and Bazant (1987). It is applied after the step's stress: a particle that
+// reaches D = 1 here carries its stress through this step's force and loses it in the next
+// constitutive update, its recoverable elastic energy booked in ALLDMD now, as in the local law.
+void PairColdsprayTLSPH::nonlocal_damage(double **state)
+{
+  const int nlocal = atom->nlocal;
+  std::vector<double> avg(nlocal);
+  for (int pass = 0; pass < dmg_passes; pass++) {
+    comm_mode = 3;
+    comm->forward_comm(this, 1);
+    kernel_average(domega.data(), avg.data());
+    std::copy(avg.begin(), avg.end(), domega.begin());
+  }
+  comm_mode = 0;
+  const int *type = atom->type;
+  const double *vfrac = atom->vfrac;
+  for (int i = 0; i < nlocal; i++) {
+    const Material &M = mat[type[i]];
+    double *st = state[i];
+    if (!M.set || !M.dmg || st[ST_DAMAGE] >= 1.0 || domega[i] <= 0.0) continue;
+    st[ST_DAMAGE] += domega[i];
+    if (st[ST_DAMAGE] >= 1.0) {
+      st[ST_DAMAGE] = 1.0;
+      double s[9];
+      sym_from6(&st[S_XX], s);
+      const double p = st[ST_PRESS];
+      const double Vcur = vfrac[i] * t_det(Fdef[i]);
+      const double Kv = M.eos ? M.rho0 * M.c0 * M.c0 : M.K;
+      double Erel = Vcur * t_ddot(s, s) / (4.0 * M.G);
+      if (p < 0.0) Erel += Vcur * p * p / (2.0 * Kv);
+      st[ST_SE] -= Erel;
+      st[ST_DMD] += Erel;
+      st[ST_SEREC] = p > 0.0 ? Vcur * p * p / (2.0 * Kv) : 0.0;    // what the failed state keeps
+    }
+    atom->damage[i] = st[ST_DAMAGE];
+  }
 }
 
 void PairColdsprayTLSPH::force_pass(double **state, bool advance)
@@ -1642,6 +1697,10 @@ double PairColdsprayTLSPH::reference_measure(int i) const
 int PairColdsprayTLSPH::pack_forward_comm(int n, int *list, double *buf, int, int *)
 {
   int m = 0;
+  if (comm_mode == 3) {    // nonlocal damage pass: the increments being averaged
+    for (int ii = 0; ii < n; ii++) buf[m++] = domega[list[ii]];
+    return m;
+  }
   if (comm_mode == 2) {    // heat conduction pass: temperature and kernel moment
     for (int ii = 0; ii < n; ii++)
       for (int k = 0; k < COND_FIELDS; k++) buf[m++] = tcond[COND_FIELDS * list[ii] + k];
@@ -1672,6 +1731,10 @@ void PairColdsprayTLSPH::unpack_forward_comm(int n, int first, double *buf)
 {
   int m = 0;
   const int last = first + n;
+  if (comm_mode == 3) {
+    for (int i = first; i < last; i++) domega[i] = buf[m++];
+    return;
+  }
   if (comm_mode == 2) {
     for (int i = first; i < last; i++)
       for (int k = 0; k < COND_FIELDS; k++) tcond[COND_FIELDS * i + k] = buf[m++];

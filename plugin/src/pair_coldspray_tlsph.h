@@ -100,6 +100,7 @@ class PairColdsprayTLSPH : public Pair {
   // of the field at the particle, for the bonding criterion of coldspray/contact (`bondmeasure
   // kernel`: the plastic strain). Valid after this style's compute in the step (partners current).
   void kernel_average(const double *in, double *out) const;
+  void nonlocal_damage(double **state);
   double friction_heat_capacity(int itype) const
   {
     return (friction_heat && itype < (int) mat.size() && mat[itype].set) ? mat[itype].cp : 0.0;
@@ -129,7 +130,8 @@ class PairColdsprayTLSPH : public Pair {
   std::vector<double> opwave;
   double maxrad0;             // largest kernel support radius at the first run [m]
   double support_growth;      // cap on support growth at reference updates, x maxrad0 (1: fixed)
-  int comm_mode;              // 0: F, M, damage, valid, hgrate, Fdot, plastic strain; 1: F only
+  int comm_mode;              // 0: F, M, damage, valid, hgrate, Fdot, plastic strain; 1: F only;
+                              // 2: conduction fields; 3: damage increments (dmgpasses)
   class FixColdsprayIntegrate *fixint;
   int nupdates;
   // extract() "partner_builds": partner-cache builds of this instance on this rank (each set-up,
@@ -201,6 +203,9 @@ class PairColdsprayTLSPH : public Pair {
   int hg_damage;              // pair's damage factor of the hourglass control: 0 product (1 - D_i)(1 - D_j),
                               // 1 max 1 - max(D_i, D_j), 2 failed (1 unless an end has failed, as the stress)
   int hg_tangent;             // 1: plastic pairs' dissipative coefficient x mean sqrt(G_ep / G) of the two ends
+  int dmg_passes;             // > 0: JC damage grows by the kernel average (this many passes) of the local
+                              // increments, after the step's stress (dmgpasses); 0: local (default)
+  std::vector<double> domega; // dmgpasses: the step's local damage increments, then their average (ghosts too)
   int ref_stretch;            // reference-update measure: 1 principal stretch of U (F = R U), 0 |F - I|
   int ref_per_body;           // 1: update only the bodies (molecule IDs) past the threshold; 0: all
   tagint maxmol;              // largest molecule ID

@@ -166,13 +166,15 @@ class ColdsprayEngine(Engine):
         return rows
 
     def interactions(self, c: DeckContext) -> Section:
-        from ..bonding import kernel_passes
+        from ..bonding import kernel_passes, passes_for_width
         num = c.study.numerics
         passes = kernel_passes(c.study.bonding, c.study.spacing, num.kernel_factor)
         yn = {True: "yes", False: "no"}
         pair = ["pair_style      hybrid/overlay coldspray/tlsph refupdate ${refup} "
                 f"refmeasure {num.reference_update_measure} refbodies {num.reference_update_bodies} "
-                f"supportgrowth {num.support_growth:.10g} &",
+                f"supportgrowth {num.support_growth:.10g}"
+                + (f" dmgpasses {passes_for_width(num.damage_width, c.study.spacing, num.kernel_factor)}"
+                   if num.damage and num.damage_width > 0.0 else "") + " &",
                 f"                viscosity {num.viscosity} hgplastic {num.hourglass_plastic} "
                 f"hgframe {num.hourglass_frame} hgflow {num.hourglass_flow:.10g} "
                 f"hgdamage {num.hourglass_damage} hgstiffness {num.hourglass_stiffness} "

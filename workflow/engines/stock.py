@@ -57,6 +57,8 @@ class StockEngine(Engine):
             out.append(("numerics.damage_cutoff", _NO_FAILURE))
         if numerics.damage_scope != "all":
             out.append(("numerics.damage_scope", _NO_FAILURE))
+        if numerics.damage_width > 0.0:
+            out.append(("numerics.damage_width", _NO_FAILURE))
         if contact.friction > 0.0:
             out.append(("contact.friction",
                         f"value {contact.friction:g} needs engine = 'coldspray': stock smd/hertz contact "
