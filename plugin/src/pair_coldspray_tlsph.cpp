@@ -1334,12 +1334,19 @@ void PairColdsprayTLSPH::constitutive_update(double **state, bool advance)
 // channels sit": 76-80 % of a seed Ti particle at 10 per diameter, 34-41 % at 20). Here D grows by
 // the kernel average of the local increments dep / ep_f (n passes: about sqrt(n) x the kernel's
 // width, a fixed length when n goes with the square of the resolution), the integral average of
-// Pijaudier-Cabot and Bazant (1987). It is applied after the step's stress: a particle that
+// Pijaudier-Cabot and Bazant (1987), where the local law loads damage this step (the average
+// grown everywhere failed whole seed Ti particles at 10 and 20 per diameter, the damage spreading
+// past the triaxiality cut-off into compressed material). It is applied after the step's stress: a particle that
 // reaches D = 1 here carries its stress through this step's force and loses it in the next
 // constitutive update, its recoverable elastic energy booked in ALLDMD now, as in the local law.
 void PairColdsprayTLSPH::nonlocal_damage(double **state)
 {
   const int nlocal = atom->nlocal;
+  // where the local law loads damage this step (plastic flow at a triaxiality above the cut-off):
+  // only there does D grow, by the average, so damage does not spread into compressed or elastic
+  // material the local law holds back
+  std::vector<char> loading(nlocal);
+  for (int i = 0; i < nlocal; i++) loading[i] = domega[i] > 0.0;
   std::vector<double> avg(nlocal);
   for (int pass = 0; pass < dmg_passes; pass++) {
     comm_mode = 3;
@@ -1353,7 +1360,7 @@ void PairColdsprayTLSPH::nonlocal_damage(double **state)
   for (int i = 0; i < nlocal; i++) {
     const Material &M = mat[type[i]];
     double *st = state[i];
-    if (!M.set || !M.dmg || st[ST_DAMAGE] >= 1.0 || domega[i] <= 0.0) continue;
+    if (!M.set || !M.dmg || !loading[i] || st[ST_DAMAGE] >= 1.0 || domega[i] <= 0.0) continue;
     st[ST_DAMAGE] += domega[i];
     if (st[ST_DAMAGE] >= 1.0) {
       st[ST_DAMAGE] = 1.0;
