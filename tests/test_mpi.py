@@ -55,3 +55,26 @@ def test_partitions_run_every_case_like_a_serial_sweep(tmp_path):
         assert b.status == "ok", b.cause
         np.testing.assert_array_equal(a.energy["total"]["ETOTAL"], b.energy["total"]["ETOTAL"])
     assert not (tmp_path / "parts" / "tmp.lammps.variable").exists()
+
+
+def test_nonlocal_damage_on_two_ranks_agrees_with_one(tmp_path):
+    """The nonlocal damage average reads its partners' increments across rank boundaries (a
+    forward communication of its own): 2 ranks fail the same SPH particles as 1 and book the
+    same energies (measured: equal counts, ALLVD within 1e-12 relative)."""
+    import glob
+
+    from conftest import disc_study_text
+    from coldspray.analysis.dumps import read_frame
+    text = disc_study_text("ti-fast", "Ti", "Ti6Al4V", "[1000.0]", "10e-9", depth="8e-6",
+                           rest="[numerics]\nparticles_per_diameter = 8\nchunk_steps = 25\nframes = 2\n"
+                                "damage_width = 1.5e-6\n")
+    study = parse_study(text, source="n.toml")
+    runs = {}
+    for n in (1, 2):
+        (case,) = run_study(study, tmp_path / f"np{n}", progress=False, np=n)
+        assert case.status == "ok", case.cause
+        frame = read_frame(sorted(glob.glob(str(tmp_path / f"np{n}" / "v1000" / "dump.*.lammpstrj")))[-1])
+        runs[n] = (int(np.count_nonzero(frame["c_dmg"] >= 1.0)), case.energy["total"])
+    assert runs[1][0] == runs[2][0] > 0
+    for ch in ("ALLDMD", "ALLVD", "ALLPD", "ETOTAL"):
+        assert runs[2][1][ch][-1] == pytest.approx(runs[1][1][ch][-1], rel=1e-9), ch
