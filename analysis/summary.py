@@ -172,7 +172,7 @@ def _case_numbers(c, window: float) -> dict:
         "ALLAE_over_ALLIE": num(hourglass_ratio(c)),
         "numerical_share": num((last("ALLVD") + last("ALLAE")) / e0) if e0 > 0 else None,
         # the part of it in failed material (ALLVDF + ALLAEF); None for stores without them
-        "numerical_share_failed": None if "ALLVDF" not in e else num(numerical_share_failed(c)),
+        "numerical_share_failed": num(numerical_share_failed(c)),
         "ALLSE_share": {g: num(s) for g, s in shares.items()},
         "energy_balance_error": num(energy_balance_error(c)),
     }

@@ -66,7 +66,7 @@ def _peak_temperature(folder: Path, v: float) -> float:
 
 
 def rows_of(folder: Path) -> list[dict]:
-    from coldspray.analysis.energy import hourglass_ratio
+    from coldspray.analysis.energy import hourglass_ratio, numerical_share_failed
     from coldspray.analysis.restitution import restitution, restitution_drift
     from coldspray.analysis.sources import load
     res = load(folder)
@@ -92,8 +92,7 @@ def rows_of(folder: Path) -> list[dict]:
             study=res.name, v=c.velocity, status="ok",
             vd=float(e["ALLVD"][-1]) / e0, ae=float(e["ALLAE"][-1]) / e0,
             ae_ie=hourglass_ratio(c),
-            failed=(float(e["ALLVDF"][-1]) + float(e["ALLAEF"][-1])) / e0
-            if "ALLVDF" in e and "ALLAEF" in e else float("nan"),
+            failed=numerical_share_failed(c),
             pd=float(e["ALLPD"][-1]) / e0, fd=float(e["ALLFD"][-1]) / e0,
             balance=c.energy_error, r_end=float(r_t[-1]), r_mean=r_mean,
             r_min=float(np.nanmin(r_late)), r_max=float(np.nanmax(r_late)),

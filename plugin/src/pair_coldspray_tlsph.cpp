@@ -1098,6 +1098,16 @@ void PairColdsprayTLSPH::previous_half_work(double **state, int i, double &ws, d
   wq = hV * st[ST_QV] * (-trDn);
 }
 
+// Elastic energy a particle gives up when it fails (D = 1) [J]: the deviatoric part V s:s/(4G),
+// and the volumetric part V p^2/(2K) of a tension, which the failed state (pressure in compression
+// only) cannot hold; K = rho0 c0^2 with the EOS, as for ALLSE.
+static double failure_release(const PairColdsprayTLSPH::Material &M, double V, const double *s, double p)
+{
+  double e = V * t_ddot(s, s) / (4.0 * M.G);
+  if (p < 0.0) e += V * p * p / (2.0 * (M.eos ? M.rho0 * M.c0 * M.c0 : M.K));
+  return e;
+}
+
 void PairColdsprayTLSPH::constitutive_update(double **state, bool advance)
 {
   const int dim = domain->dimension;
@@ -1237,12 +1247,8 @@ void PairColdsprayTLSPH::constitutive_update(double **state, bool advance)
         if (dmg_passes == 0 && st[ST_DAMAGE] >= 1.0) {
           // failure: the stored deviatoric (and tensile volumetric) elastic energy is released
           st[ST_DAMAGE] = 1.0;
-          const double Kv = M.eos ? M.rho0 * M.c0 * M.c0 : M.K;
-          double Erel = Vcur * t_ddot(s_new, s_new) / (4.0 * M.G);
-          if (p < 0.0) {
-            Erel += Vcur * p * p / (2.0 * Kv);
-            p = 0.0;
-          }
+          const double Erel = failure_release(M, Vcur, s_new, p);
+          if (p < 0.0) p = 0.0;
           t_zero(s_new);
           st[ST_SE] -= Erel;
           st[ST_DMD] += Erel;
@@ -1360,7 +1366,7 @@ void PairColdsprayTLSPH::nonlocal_damage(double **state)
   for (int i = 0; i < nlocal; i++) {
     const Material &M = mat[type[i]];
     double *st = state[i];
-    if (!M.set || !M.dmg || !loading[i] || st[ST_DAMAGE] >= 1.0 || domega[i] <= 0.0) continue;
+    if (!M.set || !M.dmg || !loading[i] || st[ST_DAMAGE] >= 1.0) continue;    // loading: average > 0
     st[ST_DAMAGE] += domega[i];
     if (st[ST_DAMAGE] >= 1.0) {
       st[ST_DAMAGE] = 1.0;
@@ -1368,11 +1374,10 @@ void PairColdsprayTLSPH::nonlocal_damage(double **state)
       sym_from6(&st[S_XX], s);
       const double p = st[ST_PRESS];
       const double Vcur = vfrac[i] * t_det(Fdef[i]);
-      const double Kv = M.eos ? M.rho0 * M.c0 * M.c0 : M.K;
-      double Erel = Vcur * t_ddot(s, s) / (4.0 * M.G);
-      if (p < 0.0) Erel += Vcur * p * p / (2.0 * Kv);
+      const double Erel = failure_release(M, Vcur, s, p);
       st[ST_SE] -= Erel;
       st[ST_DMD] += Erel;
+      const double Kv = M.eos ? M.rho0 * M.c0 * M.c0 : M.K;
       st[ST_SEREC] = p > 0.0 ? Vcur * p * p / (2.0 * Kv) : 0.0;    // what the failed state keeps
     }
     atom->damage[i] = st[ST_DAMAGE];
